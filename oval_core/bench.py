@@ -62,7 +62,7 @@ def throughput(startfile: str, steps: int = 2000, repeat: int = 3, lateral: str 
         started = time.perf_counter()
         run.run()
         wall = time.perf_counter() - started
-        cycles = int(run.acc[16])
+        cycles = int(run.cycles)
         rates.append(run.n * cycles / wall)
         last = run
     return {
@@ -71,7 +71,7 @@ def throughput(startfile: str, steps: int = 2000, repeat: int = 3, lateral: str 
         "steps": steps,
         "particle_steps_per_s": statistics.median(rates),
         "all": rates,
-        "contacts": int(last.acc[14]),
+        "contacts": int(last.n_contacts),
         "rebuilds": last.nupd,
         "lateral": lateral,
     }

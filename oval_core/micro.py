@@ -789,7 +789,7 @@ def snapshot(run, *, graph: bool = True) -> dict:
         "frict": float(run.params.frict),
         "dt": float(run.dt),
         "timer": float(record["timer"]),
-        "step": int(run.acc[16]),
+        "step": int(run.cycles),
         "step_count": int(run.step_count),
         "segment": int(run.istep),
         "iout": int(record["iout"]),

@@ -592,8 +592,8 @@ class _Stager:
         run.run()
         self.run = run
         self.assembly = run.current_assembly()
-        self.time += float(run.acc[0])
-        self.cycles += int(run.acc[16])
+        self.time += float(run.time)
+        self.cycles += int(run.cycles)
         self.stage_no += 1
         state = self.state()
         if self.progress is not None:
@@ -616,7 +616,7 @@ class _Stager:
             "phi": run.volume_solid / run.cell_volume(),
             "z": 2.0 * record["ntacts"] / run.n,
             "contacts": record["ntacts"],
-            "overlap": float(run.acc[17]) / self.d50,
+            "overlap": float(run.mean_overlap) / self.d50,
             "chi1": record["chi1"],
         }
 
@@ -980,7 +980,7 @@ def measure(
             "contacts": s["contacts"],
             "coordination": s["coordination"],
             "d50": d50,
-            "overlap_d50": float(run.acc[17]) / d50,
+            "overlap_d50": float(run.mean_overlap) / d50,
             "overlap_ratio": s["overlap_ratio"],
             "mean_volume_diameter": run.mean_volume_diameter(),
             "max_overlap_d50": float(overlaps.max()) / d50 if overlaps.size else 0.0,

@@ -26,6 +26,7 @@ import h5py
 import numpy as np
 
 from oval_core.errors import InputError
+from oval_core.kernels.slots import I_LOOP, I_SINCE_BUILD
 from oval_core.scene import Assembly
 
 FORMAT = "oval-restart-1"
@@ -179,8 +180,8 @@ def restore(run, restart: dict) -> None:
         if name == "ipar":
             # only the counters that carry over: steps since the neighbour
             # build and the cycle within the deformation step
-            run.ipar[9] = value[9]
-            run.ipar[10] = value[10]
+            run.ipar[I_SINCE_BUILD] = value[9]
+            run.ipar[I_LOOP] = value[10]
             continue
         setattr(run, name, np.ascontiguousarray(value))
     scalars = restart["scalars"]

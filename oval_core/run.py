@@ -21,6 +21,57 @@ from oval_core.compose import compose
 from oval_core.errors import InputError, PluginError, SimulationError
 from oval_core.kernels import neighbours
 from oval_core.kernels.rotation import damping_coefficients
+from oval_core.kernels.slots import (  # the one table of kernel slots
+    A_CHI1,
+    A_CHI2,
+    A_CHI3,
+    A_CHI4,
+    A_CYCLES,
+    A_DRIFT,
+    A_DSTEPS,
+    A_KIN,
+    A_LOOPS,
+    A_NCONTACT,
+    A_NSLIDE,
+    A_OVERLAP,
+    A_PENDING,
+    A_POT,
+    A_PSI,
+    A_SIZE,
+    A_SLIDE,
+    A_TIMER,
+    A_VISCB,
+    A_VISCC,
+    A_WORK,
+    F_CHIMAX,
+    F_DT,
+    F_E0,
+    F_FINALV,
+    F_GAIN,
+    F_GOAL_START,
+    F_IGAIN,
+    F_MAXMOVE,
+    F_MAXOVERLAP,
+    F_MAXRATE,
+    F_RMEAN,
+    F_RMIN,
+    F_SIZE,
+    F_SKIN,
+    F_V0,
+    I_ALGORI,
+    I_BAD,
+    I_DIM,
+    I_GOAL_COMP,
+    I_GOAL_STEPS,
+    I_GOAL_STRESS,
+    I_IUPDTM,
+    I_KROTAT,
+    I_MAXLOOPS,
+    I_NLOOP1,
+    I_SINCE_BUILD,
+    I_SIZE,
+    I_STIFF,
+)
 from oval_core.registry import Registry
 from oval_core.scene import COMPONENTS, Scene
 
@@ -93,7 +144,7 @@ class Run:
             )
         else:
             self._evaluate()
-            self.damping_overlap = float(self.acc[17])
+            self.damping_overlap = float(self.acc[A_OVERLAP])
             self._damping_coefficients(self.damping_overlap)
         self._summarise_start()
         if self.params.rmsvel > 0.0 and scene.restart is None:
@@ -140,9 +191,9 @@ class Run:
         self.ctrl_mask = np.zeros(6, dtype=np.int64)
         self.ctrl_rate = np.zeros(6)
         self.target = np.zeros(12)  # 6 stress targets, then the servo's 6 integral terms
-        self.fpar = np.zeros(16)
-        self.ipar = np.zeros(16, dtype=np.int64)
-        self.acc = np.zeros(32)
+        self.fpar = np.zeros(F_SIZE)
+        self.ipar = np.zeros(I_SIZE, dtype=np.int64)
+        self.acc = np.zeros(A_SIZE)
         self.V0 = self.cell_volume()
         try:
             mparams = self.contact.parameters(
@@ -220,20 +271,20 @@ class Run:
             )
         self.dt = dt
         rmean = float(self.radius.mean())
-        self.fpar[0] = dt
-        self.fpar[1] = self.skin
+        self.fpar[F_DT] = dt
+        self.fpar[F_SKIN] = self.skin
         self._damping_coefficients()
-        self.fpar[4] = self.V0
-        self.fpar[9] = 0.5  # overlap guard: half the smaller radius
-        self.fpar[10] = 0.5  # a move of half the smallest radius in one step is too fast
-        self.fpar[11] = rmin
-        self.fpar[12] = rmean
-        self.fpar[13] = 0.01  # algori=2 near-equilibrium criterion (§8.1.2)
-        self.ipar[0] = p.algori
-        self.ipar[1] = p.nloop1 if p.nloop1 > 0 else 3
-        self.ipar[2] = 101
-        self.ipar[4] = self.dim
-        self.ipar[8] = max(1, p.iupdtm)
+        self.fpar[F_V0] = self.V0
+        self.fpar[F_MAXOVERLAP] = 0.5  # overlap guard: half the smaller radius
+        self.fpar[F_MAXMOVE] = 0.5  # a move of half the smallest radius in one step is too fast
+        self.fpar[F_RMIN] = rmin
+        self.fpar[F_RMEAN] = rmean
+        self.fpar[F_CHIMAX] = 0.01  # algori=2 near-equilibrium criterion (§8.1.2)
+        self.ipar[I_ALGORI] = p.algori
+        self.ipar[I_NLOOP1] = p.nloop1 if p.nloop1 > 0 else 3
+        self.ipar[I_MAXLOOPS] = 101
+        self.ipar[I_DIM] = self.dim
+        self.ipar[I_IUPDTM] = max(1, p.iupdtm)
 
     def _damping_coefficients(self, mean_overlap: float | None = None) -> None:
         """Body damping as fractions of the critical 2·sqrt(m k) (§8.1.20–21);
@@ -349,8 +400,8 @@ class Run:
         self.carm = np.zeros((capacity, 3))
         self.n_candidates = int(count)
         self.F_build = self.F.copy()
-        self.ipar[9] = 0
-        self.acc[18] = 0.0
+        self.ipar[I_SINCE_BUILD] = 0
+        self.acc[A_DRIFT] = 0.0
         self.nupd += 1
 
     def _args(self):
@@ -368,19 +419,51 @@ class Run:
         status = self.kernel.evaluate(*self._args())
         if status == self.kernel.OVERLAP:
             i, j = self.contact_pairs()
-            e = int(self.ipar[11])
+            e = int(self.ipar[I_BAD])
             a, b = int(i[e]), int(j[e])
             lines = self.scene.assembly.lines
             where = f" (lines {lines[a]} and {lines[b]})" if lines is not None else ""
             raise InputError(
                 f"particles {a + 1} and {b + 1}{where} overlap by more than half the smaller "
-                f"radius ({self.fpar[9]:g}); the StartFile is not a valid packing",
+                f"radius ({self.fpar[F_MAXOVERLAP]:g}); the StartFile is not a valid packing",
                 file=self.scene.assembly.source or None,
                 line=int(lines[a]) if lines is not None else None,
             )
         self._check(status)
-        self.pnrgy0 = self.acc[6] / self.V0
+        self.pnrgy0 = self.acc[A_POT] / self.V0
         self.knrgy0 = 0.0
+
+    # ------------------------------------------------------ named counters
+    @property
+    def time(self) -> float:
+        """Time since the start of the run (OVAL's ``timer``)."""
+        return float(self.acc[A_TIMER])
+
+    @property
+    def cycles(self) -> int:
+        """Time steps (cycles) done since the start of the run."""
+        return int(self.acc[A_CYCLES])
+
+    @property
+    def n_contacts(self) -> int:
+        """Contacts at the last contact evaluation."""
+        return int(self.acc[A_NCONTACT])
+
+    @property
+    def mean_overlap(self) -> float:
+        """Mean overlap of the contacts at the last contact evaluation."""
+        return float(self.acc[A_OVERLAP])
+
+    @property
+    def sliding_dissipation(self) -> float:
+        """Energy dissipated by sliding since the start (slidet × V0)."""
+        return float(self.acc[A_SLIDE])
+
+    def hold_for(self, steps: int) -> None:
+        """Make the present segment's goal a fixed number of deformation steps
+        (for driving a run step by step from Python or a test)."""
+        self.ipar[I_GOAL_COMP] = -1
+        self.ipar[I_GOAL_STEPS] = int(steps)
 
     # -------------------------------------------------------------- reporting
     def contact_dissipation(self) -> np.ndarray:
@@ -413,7 +496,7 @@ class Run:
             "coordination": 2.0 * ncontact / self.n,
             # mean overlap over the diameter of the particle of mean size
             # (volume-equivalent): reproduces Table 5 and OVAL's screen output
-            "overlap_ratio": float(self.acc[17]) / self.mean_volume_diameter(),
+            "overlap_ratio": float(self.acc[A_OVERLAP]) / self.mean_volume_diameter(),
             "dt": self.dt,
             "dt_max": self.dt_max,
             "mass": self.assigned_mass,
@@ -439,7 +522,7 @@ class Run:
         ``extra`` also the fabric columns of the A-file (§10.1)."""
         acc = self.acc
         now = getattr(self, "snapshot_acc", acc)  # point-in-time values at these positions
-        work = getattr(self, "snapshot_work", float(acc[1]))
+        work = getattr(self, "snapshot_work", float(acc[A_WORK]))
         V0 = self.V0
         stress = self.stress.copy()
         defout = self.F - np.eye(3)
@@ -448,31 +531,31 @@ class Run:
             stress[:, 2] = 0.0
             defout[2, :] = 0.0
             defout[:, 2] = 0.0
-        dsteps = acc[13]
+        dsteps = acc[A_DSTEPS]
         record = {
             "iout": self.iout,
-            "timer": float(acc[0]),
+            "timer": float(acc[A_TIMER]),
             "istep": self.istep,
             "defout": defout,
             "F": self.F.copy(),
             "stress": stress,
-            "knrgy": float(now[5] / V0),
-            "pnrgy": float(now[6] / V0),
-            "ntacts": int(now[14]),
-            "chi1": float(now[7]),
-            "chi2": float(now[8]),
-            "chi3": float(acc[9]),
-            "chi4": float(acc[10]),
-            "psi": float(acc[11]),
-            "viscbt": float(acc[3] / V0),
-            "viscct": float(acc[4] / V0),
-            "slidet": float(acc[2] / V0),
+            "knrgy": float(now[A_KIN] / V0),
+            "pnrgy": float(now[A_POT] / V0),
+            "ntacts": int(now[A_NCONTACT]),
+            "chi1": float(now[A_CHI1]),
+            "chi2": float(now[A_CHI2]),
+            "chi3": float(acc[A_CHI3]),
+            "chi4": float(acc[A_CHI4]),
+            "psi": float(acc[A_PSI]),
+            "viscbt": float(acc[A_VISCB] / V0),
+            "viscct": float(acc[A_VISCC] / V0),
+            "slidet": float(acc[A_SLIDE] / V0),
             "work1t": work / V0,
-            "xloops": float(acc[12] / dsteps) if dsteps > 0 else 1.0,
+            "xloops": float(acc[A_LOOPS] / dsteps) if dsteps > 0 else 1.0,
             "nupd": self.nupd,
             "ipt2": self.n_candidates,
             "sweep": 0.0,
-            "nslide": int(now[15]),
+            "nslide": int(now[A_NSLIDE]),
             "step_count": self.step_count,
             "extra": {},
         }
@@ -522,9 +605,9 @@ class Run:
         # the next cycle would do
         opened = (flags[: self.n_candidates] != 0) & (self.cflag[: self.n_candidates] == 0)
         self.hist[: self.n_candidates][opened] = 0.0
-        pending = acc[19:28].reshape(3, 3)
+        pending = acc[A_PENDING : A_PENDING + 9].reshape(3, 3)
         self.snapshot_acc = acc
-        self.snapshot_work = float(self.acc[1] + 0.5 * np.sum(self.stress * pending))
+        self.snapshot_work = float(self.acc[A_WORK] + 0.5 * np.sum(self.stress * pending))
         # the kinetic energy at the same instant: the half-step velocities
         # brought forward by half a step with the forces just evaluated
         vel = self.vel + self.force * (0.5 * self.dt / self.mass[:, None])
@@ -534,7 +617,7 @@ class Run:
         else:
             spin = self.omega + self.torque * (0.5 * self.dt / self.inertia)
             rotational = 0.5 * np.sum(self.inertia * spin**2)
-        acc[5] = 0.5 * np.sum(self.mass * np.sum(vel**2, axis=1)) + rotational
+        acc[A_KIN] = 0.5 * np.sum(self.mass * np.sum(vel**2, axis=1)) + rotational
 
     def _output(self) -> None:
         self._snapshot()
@@ -545,8 +628,8 @@ class Run:
         self.last_record = record
         self.registry.hook.oval_output(run=self, record=record)
         self.iout += 1
-        self.acc[12] = 0.0
-        self.acc[13] = 0.0
+        self.acc[A_LOOPS] = 0.0
+        self.acc[A_DSTEPS] = 0.0
 
     # ------------------------------------------------------------- segments
     def _start_segment(self, index: int, segment) -> int:
@@ -560,7 +643,7 @@ class Run:
             self.target[6 + c] = 0.0
         if self.ctrl_mask.any():
             self.control.check_stress_control(self, segment)
-            if self.acc[14] == 0:
+            if self.acc[A_NCONTACT] == 0:
                 names = [f"sigma_{COMPONENT_NAMES[c]}" for c in range(6) if self.ctrl_mask[c]]
                 where = f" (line {segment.line})" if segment.line else ""
                 raise SimulationError(
@@ -572,7 +655,7 @@ class Run:
         igoal = segment.igoal
         first, second = divmod(igoal, 10)
         if first == 7:
-            self.ipar[5] = -1
+            self.ipar[I_GOAL_COMP] = -1
             steps = int(round(segment.finalv / self.dt))
             if steps < 1:
                 raise InputError(
@@ -581,7 +664,7 @@ class Run:
                     line=segment.line,
                     field="finalv",
                 )
-            self.ipar[7] = steps
+            self.ipar[I_GOAL_STEPS] = steps
             self.segment_steps = steps
         else:
             comp = first - 1
@@ -594,23 +677,24 @@ class Run:
                     line=segment.line,
                     field="igoal",
                 )
-            self.ipar[5] = comp
-            self.ipar[6] = second
-            self.fpar[8] = self.stress[r, s] if second == 1 else self.F[r, s]
-            self.fpar[7] = segment.finalv
+            self.ipar[I_GOAL_COMP] = comp
+            self.ipar[I_GOAL_STRESS] = second
+            self.fpar[F_GOAL_START] = self.stress[r, s] if second == 1 else self.F[r, s]
+            self.fpar[F_FINALV] = segment.finalv
             self.segment_steps = None
-        self.ipar[3] = segment.krotat
-        self.fpar[15] = (self.pnrgy0 + self.knrgy0) * self.V0
-        self.fpar[5], self.fpar[6], self.fpar[14] = self.control.servo_parameters(self)
-        self.ipar[12] = 1 if self.ctrl_mask.any() else 0
+        self.ipar[I_KROTAT] = segment.krotat
+        self.fpar[F_E0] = (self.pnrgy0 + self.knrgy0) * self.V0
+        gains = self.control.servo_parameters(self)
+        self.fpar[F_GAIN], self.fpar[F_MAXRATE], self.fpar[F_IGAIN] = gains
+        self.ipar[I_STIFF] = 1 if self.ctrl_mask.any() else 0
         return igoal
 
     def _check(self, status: int) -> None:
         k = self.kernel
         if status in (k.DONE, k.REBUILD, k.GOAL):
             return
-        bad = int(self.ipar[11])
-        where = f"at time step {int(self.acc[16])} (segment {self.istep})"
+        bad = int(self.ipar[I_BAD])
+        where = f"at time step {int(self.acc[A_CYCLES])} (segment {self.istep})"
         if status == k.BAD_NUMBER:
             msg = f"a NaN or Inf appeared {where}"
             if bad >= 0:
@@ -668,7 +752,7 @@ class Run:
             shape_params=rows[:, :nshape].copy(),
             positions=pos,
             orientations=rows[:, nshape + npos :].copy(),
-            source=f"{self.scene.name} at time {self.acc[0]:.6g}",
+            source=f"{self.scene.name} at time {self.acc[A_TIMER]:.6g}",
         )
 
     def write_end_file(self, iend: int) -> Path:
@@ -741,7 +825,7 @@ class Run:
     def _finish(self, started: float, stopped) -> dict:
         wall = time.perf_counter() - started
         record = self.macro(extra=False)
-        cycles = int(self.acc[16])
+        cycles = int(self.acc[A_CYCLES])
         summary = {
             "wall_time": wall,
             "steps": cycles,

@@ -171,7 +171,7 @@ class Recorder:
     @hookimpl
     def oval_output(self, run, record):
         self.records.append(record)
-        self.overlaps.append(float(run.acc[17]))
+        self.overlaps.append(float(run.mean_overlap))
         self.energies.append(present_energy(run, record))
 
 
@@ -332,7 +332,7 @@ def run_case(case: StabilityCase, out_dir: str | Path | None = None) -> CaseResu
     lost = last["slidet"] + last["viscbt"] + last["viscct"]
     scale = max(abs(start_energy), abs(end_energy), abs(last["work1t"]), lost, 1e-300)
     metrics.update({
-        "steps": int(run.acc[16]),
+        "steps": int(run.cycles),
         "dt": run.dt,
         "dt_max": run.dt_max,
         "mean_overlap": float(max(recorder.overlaps) / run.radius.mean()),
@@ -756,7 +756,7 @@ def _impact(spec: dict, fraction: float, rate: float, out_dir) -> AccuracyPoint:
     restitution = (run.vel[1, 0] - run.vel[0, 0]) / speed
     return AccuracyPoint(
         scene="", kind="analytic", algori=1, dt_fraction=fraction, rate=rate, dt=dt,
-        deformation_steps=run.step_count, cycles=int(run.acc[16]),
+        deformation_steps=run.step_count, cycles=int(run.cycles),
         wall_s=summary["wall_time"], error=abs(depth / peak - 1.0),
         # the core's residual is relative to the energy flows, which a free
         # elastic impact does not have: use the change of the total energy
@@ -854,7 +854,7 @@ def _loading_run(label, scene, algori, fraction, rate, dt, rho, scene_dt, durati
         point.status, point.message = "refused", str(exc)
         return point
     point.deformation_steps = run.step_count
-    point.cycles = int(run.acc[16])
+    point.cycles = int(run.cycles)
     point.wall_s = summary["wall_time"]
     point.energy_residual = float(summary["energy_residual"])
     point.chi1 = float(run.macro()["chi1"])

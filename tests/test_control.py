@@ -329,7 +329,7 @@ def test_each_contact_keeps_the_energy_it_dissipated_by_sliding():
                                             igoal=70, finalv=300.0, ipts=300)]  # fmt: skip
     run = Run(scene(dense(), segments, algori=1, rho=0.0, pcrit=(0.05, 0.05, 0.0), frict=0.5))
     run.run()
-    total = run.acc[2]  # slidet × V0
+    total = run.sliding_dissipation  # slidet × V0
     per_contact = run.contact_dissipation()
     assert total > 0
     assert per_contact.sum() <= total * (1 + 1e-12)

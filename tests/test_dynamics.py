@@ -30,8 +30,7 @@ def test_linear_normal_impact_duration_and_restitution():
     m_eff = run.mass[0] * run.mass[1] / (run.mass[0] + run.mass[1])
     expected = math.pi * math.sqrt(m_eff / k)
     run._start_segment(1, run.scene.segments[0])
-    run.ipar[5] = -1
-    run.ipar[7] = 10**9
+    run.hold_for(10**9)
     in_contact = 0
     steps = 0
     was = False
@@ -41,7 +40,7 @@ def test_linear_normal_impact_duration_and_restitution():
             run._rebuild()
             continue
         steps += 1
-        touching = run.acc[14] > 0
+        touching = run.n_contacts > 0
         if touching:
             in_contact += 1
             was = True
@@ -92,8 +91,7 @@ def test_oblique_impact_slides_with_coulomb_limit():
     run.vel[0] = [0.02, 0.05, 0.0]
     run.vel[1] = [-0.02, -0.05, 0.0]
     run._start_segment(1, run.scene.segments[0])
-    run.ipar[5] = -1
-    run.ipar[7] = 10**9
+    run.hold_for(10**9)
     ratios = []
     slid = False
     for _ in range(3000):

@@ -101,7 +101,7 @@ def test_report_agrees_with_a_fresh_run_of_the_written_file(circles):
     assert s["contacts"] == report["contacts"]
     assert s["coordination"] == pytest.approx(report["coordination"])
     assert run.d50() == pytest.approx(report["d50"], rel=1e-12)
-    assert run.acc[17] / run.d50() == pytest.approx(report["overlap_d50"], rel=1e-9)
+    assert run.mean_overlap / run.d50() == pytest.approx(report["overlap_d50"], rel=1e-9)
     stress = np.diag(run.macro()["stress"])[:2]
     assert stress.mean() == pytest.approx(report["mean_stress"], rel=1e-9)
 

@@ -201,7 +201,7 @@ def impact(contact: str, out_dir: Path, speed: float = 0.1, zeta: float | None =
     run.vel[1, 0] = -0.5 * speed
     summary = run.run()
     assert summary["stopped"] is None
-    assert run.acc[14] == 0, "the disks should have separated again"
+    assert run.n_contacts == 0, "the disks should have separated again"
     restitution = (run.vel[1, 0] - run.vel[0, 0]) / speed
     return restitution, run
 
@@ -273,7 +273,7 @@ def test_scene_selects_the_installed_model(installed, tmp_path):
     assert run.registry.found[KEY].origin == "entry point"
     assert summary["stopped"] is None
     assert summary["deformation_steps"] == round(20.0 / run.dt)
-    assert run.acc[14] > 0  # the particles touch
+    assert run.n_contacts > 0  # the particles touch
     assert np.isfinite(run.pos).all()
     # the default damping ratio (0.2) reached the kernel's parameters
     assert run.mparams[3] == pytest.approx(0.2)

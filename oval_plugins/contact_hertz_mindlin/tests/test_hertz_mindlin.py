@@ -80,8 +80,7 @@ def step_through(run, steps, each=None):
     kinetic = 0.5 * np.sum(run.mass * np.sum(run.vel**2, axis=1))
     run.knrgy0 = float(kinetic + 0.5 * np.sum(run.inertia * run.omega**2)) / run.V0
     run._start_segment(1, run.scene.segments[0])
-    run.ipar[5] = -1
-    run.ipar[7] = 10**9
+    run.hold_for(10**9)
     done = 0
     while done < steps:
         status, n = run.kernel.run_steps(*run._args(), 1, float(run.bound_r.max()))
@@ -223,7 +222,7 @@ def test_head_on_impact_lasts_the_hertz_time_and_restitutes_fully(dim):
     peak_seen = []
 
     def watch(r):
-        in_contact.append(r.acc[14] > 0)
+        in_contact.append(r.n_contacts > 0)
         peak_seen.append(1.0 - (r.pos[1, 0] - r.pos[0, 0]))
         return not (len(in_contact) > 10 and not in_contact[-1])
 
@@ -495,12 +494,12 @@ def test_sphere_assembly_runs_stably_with_the_assigned_step():
     was made with. 200 steps of compression at dt = 0.8 of the Rayleigh step."""
     run = _assembly_run(_reference("Dsphere_1800"), 200)
     start = run.macro()
-    overlap0 = run.acc[17]
+    overlap0 = run.mean_overlap
     summary = run.run()
     end = run.macro()
     assert summary["stopped"] is None and summary["steps"] == 200
     assert np.all(np.isfinite(run.pos)) and np.all(np.isfinite(run.vel))
-    assert run.acc[17] < 3.0 * overlap0  # the mean overlap stays of the file's size
+    assert run.mean_overlap < 3.0 * overlap0  # the mean overlap stays of the file's size
     assert end["ntacts"] > 0.9 * start["ntacts"]
     assert end["stress"][1, 1] < start["stress"][1, 1] < 0.0  # compressed harder along x2
     assert summary["energy_residual"] < 3e-3  # measured: 9e-4

@@ -224,7 +224,7 @@ def test_contact_across_the_periodic_boundary_in_a_run():
     assembly.xcell[0, 1] = 2.0
     run = Run(scene(assembly))
     assert run.summary_start["contacts"] == 2
-    assert run.acc[17] == pytest.approx(5e-3, abs=1e-12)  # the mean overlap
+    assert run.mean_overlap == pytest.approx(5e-3, abs=1e-12)  # the mean overlap
     data = run.shape_data
     result = pair_contact(data.params, data.orient, 2, 3, 0.0, -0.995, 0.0)
     assert result[0] and result[1] == pytest.approx(5e-3, abs=1e-12)

@@ -46,7 +46,7 @@ def collide(dt, ratios=(0.6, 0.6), thetas=(20.0, -50.0), positions=((5.0, 5.0), 
 def _energy_error(dt):
     run, (energy, _momentum, velocities) = collide(dt, spins=(0.003, -0.002))
     assert not np.allclose(run.vel, velocities)  # they did collide
-    assert run.summary_start["contacts"] == 0 and run.acc[14] == 0  # and separated
+    assert run.summary_start["contacts"] == 0 and run.n_contacts == 0  # and separated
     return abs(kinetic(run) / energy - 1.0)
 
 

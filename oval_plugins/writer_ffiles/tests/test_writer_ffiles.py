@@ -112,7 +112,7 @@ class Capture:
             "H": run.cell_matrix(),
             "F": run.F.copy(),
             "stress": run.macro()["stress"],
-            "timer": float(run.acc[0]),
+            "timer": float(run.time),
         }
 
 

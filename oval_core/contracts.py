@@ -1,0 +1,253 @@
+"""The physics plugins' contracts: base classes and the kernel stages they fill.
+
+A time step is a fixed sequence of stages (:mod:`oval_core.kernels.step`):
+
+1. **pair contacts** — for each candidate pair, the boundary plugin's
+   ``branch_vector`` (which image of j), the shape plugin's
+   ``pair_contact`` (where and how deep), the contact plugin's
+   ``contact_force`` (what force);
+2. **boundary interactions** — the boundary plugin's
+   ``boundary_interactions`` (walls, membranes, platens; nothing for
+   periodic sides);
+3. **body forces** — a body-force plugin's ``body_forces`` (gravity), or
+   nothing when the scene selects none;
+4. **control** — the control plugin's ``cell_rate`` (Ḟ from the rates and
+   the stress targets);
+5. **integration** — translation in the core, rotation by the integrator
+   the shape names;
+6. **accounting** — energies, balance measures, guards (the core).
+
+Each plugin hands the core the import path of a *kernel module* holding
+``@numba.njit`` functions of the names below; :mod:`oval_core.compose`
+imports them into one generated module per scene, so numba inlines them
+and a stage the scene does not select compiles to nothing. Vectors are 3
+floats (z = 0 in 2D). The state bundles (``particles``, ``contacts``,
+``cell``) are the named tuples of :mod:`oval_core.kernels.state`.
+
+Shape — ``pair_contact(params, orient, i, j, bx, by, bz)``
+    ``params`` is the (n, P) shape-parameter block, ``orient`` the (n, 4)
+    orientation block (2D: θ, cos θ, sin θ; 3D: the unit quaternion w, x,
+    y, z), ``b`` the branch vector from the centre of i to the centre of
+    j's image. Returns ``(touching, overlap, nx, ny, nz, aix, aiy, aiz,
+    ajx, ajy, ajz, rcurv)``: ``n`` the unit contact normal, outward from i;
+    ``a_i``/``a_j`` the arms from each centre to the contact point;
+    ``rcurv`` the effective radius of curvature (for Hertz); ``overlap`` > 0
+    when touching (the approach of the surfaces along ``n``).
+
+Contact model — ``contact_force(overlap, rcurv, mass_i, mass_j, vn, vtx,
+vty, vtz, nx, ny, nz, hist, e, dt, mparams)``
+    ``v`` is the velocity of j's contact point relative to i's (normal part
+    ``vn``, tangential part ``vt``), ``hist`` the (m, H) history block with
+    row ``e`` for this contact (update it in place), ``mparams`` the model's
+    float parameters. Returns ``(fn, ftx, fty, ftz, sliding, energy, dslide,
+    dvisc, kn, kt, fvisc)``: the normal force magnitude (positive in
+    compression; the force on j is ``fn·n + ft``), the tangential force on
+    j, 1 if sliding, the elastic energy stored, the energy dissipated this
+    step by sliding and by contact damping, the normal and tangential
+    stiffnesses at this state (for the stress servo), and the magnitude of
+    the contact-damping force (for chi3). ``reset_history(hist, e)`` clears
+    a row when a contact opens.
+
+Boundary — ``branch_vector(pos, i, j, kx, ky, kz, hcell)`` and
+``boundary_interactions(particles, cell, bparams, dt, record)``
+    ``hcell`` is the present cell matrix H = F·H0 as a 9-tuple (row by
+    row), ``k`` the candidate's integer image shift; returns the branch
+    vector ``(bx, by, bz)`` from i to that image of j. The second adds the
+    boundary's forces and torques to ``particles.force``/``torque`` and its
+    part of the stress to ``cell.stress`` (not yet divided by the volume);
+    it returns the number of boundary contacts.
+
+Body force — ``body_forces(particles, cell, fparams, dt)``
+    Adds forces to ``particles.force``; returns the power they deliver at
+    the present velocities (for the energy balance).
+
+Control — ``cell_rate(stress, stiff, F, Fdot, ctrl_mask, ctrl_rate, target,
+cparams, dt, dim)``
+    Sets ``Fdot`` for the next deformation from the rates ``ctrl_rate``
+    (components in the order 11, 22, 33, 12, 13, 23), the mask of
+    stress-controlled components and their ``target`` (6 targets, then 6
+    words of controller state); ``stiff`` is the assembly's affine
+    stiffness per component when the plugin's ``needs_stiffness`` is true.
+    Returns psi, the relative stress-control error (§10.3.8).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from oval_core.errors import InputError
+
+__all__ = ["ShapeData", "ShapePlugin", "ContactPlugin", "BoundaryPlugin", "ControlPlugin",
+           "BodyForcePlugin"]  # fmt: skip
+
+
+@dataclass
+class ShapeData:
+    """Per-particle data a shape plugin builds from a StartFile.
+
+    ``params`` (n, P) is what the kernels read; ``orient`` (n, 4);
+    ``bound_radius`` (n,) the radius of a circle/sphere enclosing the
+    particle (for the neighbour search); ``volume`` (n,) area in 2D (unit
+    thickness); ``inertia_per_mass`` (n, 3) principal moments of inertia
+    divided by mass (body frame; 2D uses component 2); ``mean_radius`` (n,)
+    the size that D50 and chi2 use.
+    """
+
+    params: np.ndarray
+    orient: np.ndarray
+    bound_radius: np.ndarray
+    volume: np.ndarray
+    inertia_per_mass: np.ndarray
+    mean_radius: np.ndarray
+
+
+class ShapePlugin:
+    """Base for shape plugins.
+
+    Subclasses set ``name``, ``kshape`` (D-file line 1), ``dim``,
+    ``kernel_module`` (import path of the module holding ``pair_contact``),
+    ``rotation`` (``"planar"`` or ``"isotropic"``: which rotation integrator
+    the core composes; see :data:`oval_core.compose.ROTATIONS`) and implement :meth:`build` and
+    :meth:`dfile_rows`.
+    """
+
+    kind = "shape"
+    name = ""
+    kshape = 0
+    dim = 2
+    kernel_module = ""
+    rotation = "planar"
+    #: number of columns of a particle line in the D-file
+    dfile_columns = 0
+    #: number of orientation columns among them (after the positions)
+    orientation_columns = 0
+
+    def build(self, assembly) -> ShapeData:  # pragma: no cover - interface
+        raise NotImplementedError
+
+    def dfile_rows(self, data: ShapeData, positions: np.ndarray, orient: np.ndarray) -> np.ndarray:
+        """Rows of a D-file particle section (n, dfile_columns) for the current state."""
+        raise NotImplementedError  # pragma: no cover - interface
+
+    def validate(self, assembly) -> None:
+        """Raise InputError naming the particle line when the data are out of range."""
+
+    @staticmethod
+    def require_positive(assembly, column: int, field: str) -> None:
+        """Refuse a D-file whose shape column ``column`` is not positive for
+        some particle, naming the file, the particle's line and ``field``."""
+        values = assembly.shape_params[:, column]
+        bad = np.flatnonzero(~(values > 0))
+        if bad.size:
+            k = int(bad[0])
+            line = int(assembly.lines[k]) if assembly.lines is not None else None
+            raise InputError(f"particle {k + 1}: {field} must be positive, got {values[k]!r}",
+                             file=assembly.source, line=line, field=field)  # fmt: skip
+
+    def fb_columns(self, data: ShapeData) -> np.ndarray:
+        """(n, 2) half-width and height/width ratio, as Fb-files list them (§10.6.2)."""
+        radius = data.params[:, 0]
+        return np.column_stack([radius, np.ones_like(radius)])
+
+
+class ContactPlugin:
+    """Base for contact-model plugins.
+
+    Subclasses set ``name``, ``imodel`` (RunFile, §8.1.11), ``kernel_module``
+    (holding ``contact_force`` and ``reset_history``), ``history_size`` and
+    implement :meth:`parameters` and :meth:`critical_time_step`.
+    """
+
+    kind = "contact"
+    name = ""
+    imodel = 0
+    kernel_module = ""
+    #: columns of the history block the model uses (the core adds one after them)
+    history_size = 3
+    #: the history column holding Thornton & Randall's T* (Fc-files), if any
+    tstar_column: int | None = None
+
+    def parameters(self, run_params, extra: dict) -> np.ndarray:  # pragma: no cover
+        """The float array ``mparams`` handed to ``contact_force``."""
+        raise NotImplementedError
+
+    def critical_time_step(self, mass_min: float, radius_min: float, mparams) -> float:
+        """The largest time step this model advises (OVAL's "maximum advised")."""
+        raise NotImplementedError  # pragma: no cover
+
+    def stiffness(self, mparams, overlap: float = 0.0, rcurv: float = 1.0) -> float:
+        """Normal stiffness against the overlap at this state, for damping and the servo."""
+        raise NotImplementedError  # pragma: no cover
+
+    def mass_for_time_step(self, dt: float, radius_min: float, mparams) -> float:
+        """The smallest particle's mass that makes ``dt`` 0.8 of the advised step."""
+        raise NotImplementedError  # pragma: no cover
+
+
+class BoundaryPlugin:
+    """Base for boundary plugins (manual §7).
+
+    Subclasses set ``name`` and ``kernel_module`` (holding
+    ``branch_vector`` and ``boundary_interactions``) and may implement
+    :meth:`check` (refuse a scene the boundary cannot serve, naming the
+    field) and :meth:`parameters` (the float array ``bparams``).
+    """
+
+    kind = "boundary"
+    name = ""
+    kernel_module = ""
+
+    def check(self, run) -> None:
+        """Raise InputError or PluginError when the scene asks for what this
+        boundary cannot do."""
+
+    def parameters(self, run) -> np.ndarray:
+        """The float array ``bparams`` handed to ``boundary_interactions``."""
+        return np.zeros(1)
+
+
+class ControlPlugin:
+    """Base for control plugins (manual §8.2.1–2).
+
+    Subclasses set ``name``, ``kernel_module`` (holding ``cell_rate``) and
+    ``needs_stiffness`` (whether the kernel must estimate the assembly's
+    stiffness while a stress component is held), and may implement
+    :meth:`check`, :meth:`check_stress_control` and :meth:`parameters`.
+    """
+
+    kind = "control"
+    name = ""
+    kernel_module = ""
+    needs_stiffness = False
+
+    def check(self, run) -> None:
+        """Refuse a scene whose path this control cannot follow."""
+
+    def check_stress_control(self, run, segment) -> None:
+        """Called at the start of a segment that holds a stress component."""
+
+    def parameters(self, run) -> np.ndarray:
+        """The float array ``cparams`` handed to ``cell_rate``."""
+        return np.zeros(1)
+
+
+class BodyForcePlugin:
+    """Base for body-force plugins (gravity; manual "Things to do").
+
+    Subclasses set ``name`` and ``kernel_module`` (holding ``body_forces``)
+    and implement :meth:`parameters`. A scene that selects none compiles the
+    core's empty stage.
+    """
+
+    kind = "body"
+    name = ""
+    kernel_module = ""
+
+    def check(self, run) -> None:
+        """Refuse a scene this body force cannot act in."""
+
+    def parameters(self, run) -> np.ndarray:  # pragma: no cover - interface
+        """The float array ``fparams`` handed to ``body_forces``."""
+        raise NotImplementedError
