@@ -3,7 +3,7 @@
 dense oval sample and the circle sample of the same size, and their ratio.
 
 The manual (§13, Table 6) reports ovals at about twice the cost of circles
-in OVAL. The work is ``oval_core.bench``'s (dense periodic packing, linear
+in OVAL. The work is ``oval_core.apps.bench``'s (dense periodic packing, linear
 contacts with friction, compression in x2, algori = 1). Runs alternate
 between the two files so that a machine shared with other work slows both
 alike; each figure is the median of ``--repeat`` runs. Not a test: it prints
@@ -26,7 +26,7 @@ HERE = Path(__file__).resolve().parent
 os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 STARTFILES = HERE.parent.parent / "shared" / "reference" / "startfiles"
 
-from oval_core.bench import throughput  # noqa: E402
+from oval_core.apps.bench import throughput  # noqa: E402
 
 
 def resolve(name: str) -> Path:

@@ -23,8 +23,8 @@ def main() -> int:
     sys.path.insert(0, str(REPO / "tests"))
     from conftest import disks
 
-    from oval_core.legacy.dfile import write_dfile
-    from oval_core.legacy.runfile import read_runfile, write_runfile
+    from oval_core.formats.dfile import write_dfile
+    from oval_core.formats.runfile import read_runfile, write_runfile
 
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)

@@ -2,7 +2,7 @@
 """Throughput of oval against the peer LAMMPS, side by side, on one core.
 
 For each D-file: oval's particle-steps per second on the benchmark work
-(``oval_core.bench``: dense periodic packing, linear contacts with
+(``oval_core.apps.bench``: dense periodic packing, linear contacts with
 tangential history and friction μ = 0.5, compression in x2, algori = 1,
 neighbour lists rebuilt as needed), then LAMMPS on the same file (if
 installed, see peer_lammps.py), and their ratio. Not a test: it prints.
@@ -25,7 +25,7 @@ os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 
 from peer_lammps import resolve_dfile, run_peer  # noqa: E402
 
-from oval_core.bench import throughput  # noqa: E402
+from oval_core.apps.bench import throughput  # noqa: E402
 
 DEFAULT = ["Dcircls_4008_2", "Dsphere_1800", "Dcircls_1002_2",
            str(HERE.parent / "samples" / "startfiles" / "Dcircles_4000"),

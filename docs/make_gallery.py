@@ -46,7 +46,7 @@ EXTRAS = [
 
 
 def main() -> None:
-    from oval_core.plot import build_options, make_plot
+    from oval_core.plotting.framework import build_options, make_plot
     from oval_plugins.plot_types.sample import sample_gfiles
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])

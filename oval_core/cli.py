@@ -40,8 +40,8 @@ def main() -> None:
 
 def load_scene(first: str | None, second: str | None):
     """A scene from a TOML file, or from a RunFile + StartFile pair."""
-    from oval_core.legacy import scene_from_legacy
-    from oval_core.toml_scene import read_scene_toml
+    from oval_core.formats.legacy import scene_from_legacy
+    from oval_core.formats.toml_scene import read_scene_toml
 
     if first is None:
         first = click.prompt("Name of the RunFile", prompt_suffix=":\n").strip()
@@ -126,8 +126,8 @@ def plugins_command() -> None:
 @_user_errors
 def convert_command(runfile, startfile, output) -> None:
     """Turn a legacy RunFile + StartFile pair into a TOML scene."""
-    from oval_core.legacy import scene_from_legacy
-    from oval_core.toml_scene import write_scene_toml
+    from oval_core.formats.legacy import scene_from_legacy
+    from oval_core.formats.toml_scene import write_scene_toml
 
     scene = scene_from_legacy(runfile, startfile)
     write_scene_toml(scene, output)
@@ -174,7 +174,7 @@ def bench_command(what, args, steps, repeat, dt_fractions, rates, algoris, durat
             raise click.BadParameter(f"expected comma-separated numbers, got {text!r}") from exc
 
     if what == "throughput":
-        from oval_core.bench import throughput
+        from oval_core.apps.bench import throughput
 
         if not args:
             raise click.UsageError("bench throughput needs one or more STARTFILEs")
@@ -188,7 +188,7 @@ def bench_command(what, args, steps, repeat, dt_fractions, rates, algoris, durat
         return
     import tempfile
 
-    from oval_core import studies
+    from oval_core.apps import studies
 
     if what == "accuracy":
         if not 1 <= len(args) <= 2:
@@ -232,7 +232,7 @@ def _register_optional_commands() -> None:
     """Commands that live beside the modules they drive (light to import)."""
     import importlib
 
-    for module, name in (("oval_core.pack", "pack"), ("oval_core.plot", "plot")):
+    for module, name in (("oval_core.apps.pack", "pack"), ("oval_core.plotting.framework", "plot")):
         try:
             command = getattr(importlib.import_module(module), f"{name}_command")
         except ModuleNotFoundError as exc:

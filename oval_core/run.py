@@ -134,7 +134,7 @@ class Run:
         self.damping_overlap = 0.0
         self._rebuild(first=True)
         if scene.restart is not None:
-            from oval_core.restart import restore
+            from oval_core.formats.restart import restore
 
             restore(self, scene.restart)
             self._damping_coefficients(self.damping_overlap)
@@ -561,7 +561,7 @@ class Run:
         }
         record["energy_residual"] = self.energy_residual(record)
         if extra:
-            from oval_core.micro import afile_extra
+            from oval_core.analysis import afile_extra
 
             # fabric columns always; the particle graph (2D, ~30 ms for 1000
             # particles) when the RunFile asks for it with icirct = 1
@@ -621,7 +621,7 @@ class Run:
 
     def _output(self) -> None:
         self._snapshot()
-        from oval_core.restart import capture
+        from oval_core.formats.restart import capture
 
         self._good = capture(self)  # what an emergency restart file will hold
         record = self.macro()
@@ -721,7 +721,7 @@ class Run:
     def write_emergency(self, good: bool = True) -> Path | None:
         """Write a restart C-file: of the last output state when the numbers
         went bad (``good``), else of the present state (an interruption)."""
-        from oval_core.restart import write_cfile
+        from oval_core.formats.restart import write_cfile
 
         path = self.out_dir / f"C{self.scene.name}.emergency"
         state = self._good if good else None
@@ -757,8 +757,8 @@ class Run:
 
     def write_end_file(self, iend: int) -> Path:
         """The StartFile of iend (§8.1.8): 1 D-file, 2 E-file, 3 C-file."""
-        from oval_core.legacy.dfile import write_dfile
-        from oval_core.restart import write_cfile, write_efile
+        from oval_core.formats.dfile import write_dfile
+        from oval_core.formats.restart import write_cfile, write_efile
 
         name = self.scene.name
         if iend == 1:
@@ -808,7 +808,7 @@ class Run:
                 self._run_segment(segment)
                 hook.oval_segment_end(run=self, segment=segment, index=index)
                 if segment.idump:
-                    from oval_core.restart import write_cfile
+                    from oval_core.formats.restart import write_cfile
 
                     write_cfile(self.out_dir / f"C{index:03d}-{self.scene.name}", self)
         except KeyboardInterrupt:

@@ -1,8 +1,8 @@
 """The scene: one in-memory description of a run, whatever front end made it.
 
 A scene comes either from the legacy RunFile + StartFile pair (manual §8–9,
-see :mod:`oval_core.legacy`) or from a TOML scene file (see
-:mod:`oval_core.toml_scene`). Both produce the same :class:`Scene`, which the
+see :mod:`oval_core.formats.legacy`) or from a TOML scene file (see
+:mod:`oval_core.formats.toml_scene`). Both produce the same :class:`Scene`, which the
 time loop runs. Field names follow the manual where a user will search for
 them (``icontr``, ``defrat``, ``igoal`` …).
 """

@@ -1,7 +1,7 @@
 #!/usr/bin/env python
 """Make oval's own dense periodic sample assemblies (D-file StartFiles).
 
-A thin wrapper around :func:`oval_core.pack.pack` (``oval pack``), which
+A thin wrapper around :func:`oval_core.apps.pack.pack` (``oval pack``), which
 holds the recipe (manual §12: a sparse gas compressed isotropically with
 friction turned off, D50 = 1.00) and documents its stages; see
 docs/pack.md. This script knows the shipped files -- their names, seeds and
@@ -26,12 +26,12 @@ import sys
 import time
 from pathlib import Path
 
-from oval_core.legacy.dfile import read_dfile
-from oval_core.pack import measure, pack, write_pack
+from oval_core.apps.pack import measure, pack, write_pack
+from oval_core.formats.dfile import read_dfile
 
 HERE = Path(__file__).resolve().parent
 
-#: (file name, shape, N, seed, options of oval_core.pack.pack)
+#: (file name, shape, N, seed, options of oval_core.apps.pack.pack)
 SHIPPED = (
     ("Dcircles_1000", "circle", 1000, 1, dict(target_overlap=3.0e-4)),
     ("Dcircles_4000", "circle", 4000, 2, dict(target_overlap=3.0e-4)),

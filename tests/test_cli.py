@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 from conftest import REPO, disks
 
-from oval_core.legacy.dfile import write_dfile
-from oval_core.legacy.runfile import read_runfile, write_runfile
+from oval_core.formats.dfile import write_dfile
+from oval_core.formats.runfile import read_runfile, write_runfile
 
 LOADCOMP = REPO / "samples" / "runfiles" / "LoadComp"
 

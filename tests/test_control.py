@@ -8,8 +8,8 @@ import pytest
 from conftest import disks, fixed, reference_startfile, scene, spheres
 
 from oval_core.errors import InputError, SimulationError
+from oval_core.formats.dfile import read_dfile
 from oval_core.hookspecs import hookimpl
-from oval_core.legacy.dfile import read_dfile
 from oval_core.run import Run
 from oval_core.scene import Segment
 

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from oval_core.errors import InputError
-from oval_core.legacy.dfile import format_dfile, read_dfile, write_dfile
+from oval_core.formats.dfile import format_dfile, read_dfile, write_dfile
 from oval_core.scene import Assembly
 
 SHARED = Path(__file__).resolve().parents[1].parent / "shared"

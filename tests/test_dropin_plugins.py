@@ -164,8 +164,8 @@ def test_energy_csv_matches_the_bfile(tmp_path):
 
 
 def test_energy_writer_through_the_cli(tmp_path):
-    from oval_core.legacy.dfile import write_dfile
-    from oval_core.legacy.runfile import read_runfile, write_runfile
+    from oval_core.formats.dfile import write_dfile
+    from oval_core.formats.runfile import read_runfile, write_runfile
 
     params, segments = read_runfile(REPO / "samples" / "runfiles" / "LoadComp")
     segments[0].finalv, segments[0].ipts = 4.0, 2
@@ -257,8 +257,8 @@ def test_manifest_target_with_syntax_error_names_the_files(tmp_path, monkeypatch
     assert not (tmp_path / "out").exists()
 
     # and the CLI reports it on one line with exit code 2
-    from oval_core.legacy.dfile import write_dfile
-    from oval_core.legacy.runfile import read_runfile, write_runfile
+    from oval_core.formats.dfile import write_dfile
+    from oval_core.formats.runfile import read_runfile, write_runfile
 
     params, segments = read_runfile(REPO / "samples" / "runfiles" / "LoadComp")
     write_runfile(tmp_path / "Small", params, segments[:1])

@@ -1,4 +1,4 @@
-"""oval_core.micro: contact table, fabric (manual §10.1) and the 2D particle graph
+"""oval_core.analysis: contact table, fabric (manual §10.1) and the 2D particle graph
 on the torus with its DCEL (§10.6.3, §20.2), on OVAL's 1002-circle sample and
 on small graphs built by hand."""
 
@@ -12,9 +12,9 @@ import numpy as np
 import pytest
 from conftest import disks, reference_startfile, scene
 
-from oval_core import micro
+from oval_core import analysis
+from oval_core.formats.dfile import read_dfile
 from oval_core.hookspecs import hookimpl
-from oval_core.legacy.dfile import read_dfile
 from oval_core.run import Run
 from oval_core.scene import Segment
 
@@ -27,12 +27,12 @@ class Capture:
 
     @hookimpl
     def oval_segment_start(self, run, segment, index):
-        table = micro.contact_table(run)
+        table = analysis.contact_table(run)
         self.states.append({
             "index": index,
             "table": table,
-            "graph": micro.particle_graph(run),
-            "fabric": micro.fabric(table, run.n, run.dim),
+            "graph": analysis.particle_graph(run),
+            "fabric": analysis.fabric(table, run.n, run.dim),
             "cell": run.cell_matrix(),
             "volume": run.shape_data.volume.copy(),
             "n": run.n,
@@ -45,7 +45,7 @@ class Capture:
                 "cft": run.cft[: run.n_candidates].copy(),
                 "cnorm": run.cnorm[: run.n_candidates].copy(),
             },
-            "extra": micro.afile_extra(run),
+            "extra": analysis.afile_extra(run),
         })  # fmt: skip
 
 
@@ -147,7 +147,7 @@ def test_fabric_3d_counts_particles_with_three_contacts():
     from conftest import spheres
 
     run = Run(scene(spheres([r] * 27, positions, np.eye(3) * 3 * spacing), dt=0.0, rho=0.0))
-    fab = micro.fabric(micro.contact_table(run), run.n, 3)
+    fab = analysis.fabric(analysis.contact_table(run), run.n, 3)
     assert fab["n_counted"] == fab["n_contacts"] == 81
     np.testing.assert_allclose(fab["A"], np.eye(3) / 3, atol=1e-12)
 
@@ -240,13 +240,13 @@ def test_pendants_and_rattlers_are_gone(circles_1002):
         degree = g.degree()
         vertices = g.vertices()
         assert degree[vertices].min() >= 2
-        assert np.all(degree[g.excluded != micro.IN_GRAPH] == 0)
-        assert np.all((g.hv >= 0) == (g.excluded == micro.IN_GRAPH))
+        assert np.all(degree[g.excluded != analysis.IN_GRAPH] == 0)
+        assert np.all((g.hv >= 0) == (g.excluded == analysis.IN_GRAPH))
         # the sample has rattlers (no contact) and a few pendants
-        assert np.count_nonzero(g.excluded == micro.ISLAND) > 10
+        assert np.count_nonzero(g.excluded == analysis.ISLAND) > 10
         table = state["table"]
         contacts = np.bincount(table["i"], minlength=g.n) + np.bincount(table["j"], minlength=g.n)
-        assert np.all(contacts[g.excluded == micro.PENDANT] >= 1)
+        assert np.all(contacts[g.excluded == analysis.PENDANT] >= 1)
 
 
 def test_void_cells_tile_the_cell(circles_1002):
@@ -273,7 +273,7 @@ def test_effective_void_ratio(circles_1002):
 
 def test_graph_arrays_round_trip(circles_1002):
     g = circles_1002[0]["graph"]
-    again = micro.Graph.from_arrays(g.to_arrays())
+    again = analysis.Graph.from_arrays(g.to_arrays())
     assert again.euler_characteristic() == 0
     np.testing.assert_array_equal(again.cw, g.cw)
     np.testing.assert_allclose(again.face_areas(), g.face_areas())
@@ -282,13 +282,13 @@ def test_graph_arrays_round_trip(circles_1002):
 def test_afile_extra_columns(circles_1002):
     state = circles_1002[0]
     extra = state["extra"]
-    assert list(extra) == micro.fabric_labels(2)
+    assert list(extra) == analysis.fabric_labels(2)
     assert extra["F(1,1)"] + extra["F(2,2)"] == pytest.approx(1.0)
     assert extra["Fs(1,1)"] + extra["Fs(2,2)"] == pytest.approx(extra["v_strong"])
     g = state["graph"]
     assert (extra["vertices"], extra["edges"], extra["faces"]) == (
         g.n_vertices, g.n_edges, g.n_faces)  # fmt: skip
-    assert micro.fabric_labels(3)[:6] == ["F(1,1)", "F(2,2)", "F(3,3)", "F(1,2)", "F(1,3)",
+    assert analysis.fabric_labels(3)[:6] == ["F(1,1)", "F(2,2)", "F(3,3)", "F(1,2)", "F(1,3)",
                                           "F(2,3)"]  # fmt: skip
 
 
@@ -298,18 +298,18 @@ def test_four_particle_cell_has_two_contacts_per_pair():
     radius = 1.001
     run = Run(scene(disks([radius] * 4, [(1, 1), (3, 1), (1, 3), (3, 3)], [[4, 0], [0, 4]]),
                     dt=0.0, rho=0.0))  # fmt: skip
-    table = micro.contact_table(run)
+    table = analysis.contact_table(run)
     pairs = list(zip(table["i"].tolist(), table["j"].tolist(), strict=True))
     assert sorted(pairs) == sorted([(0, 1), (0, 1), (0, 2), (0, 2), (1, 3), (1, 3),
                                     (2, 3), (2, 3)])  # fmt: skip
-    g = micro.particle_graph(run)
+    g = analysis.particle_graph(run)
     assert (g.n_vertices, g.n_edges, g.n_faces) == (4, 8, 4)
     assert g.euler_characteristic() == 0
     np.testing.assert_allclose(g.face_areas(), 4.0)
     for walk in g.faces():
         assert len(walk) == 4
     assert np.all(g.degree() == 4)
-    fab = micro.fabric(table, 4, 2)
+    fab = analysis.fabric(table, 4, 2)
     np.testing.assert_allclose(fab["A"][:2, :2], np.eye(2) / 2, atol=1e-12)
 
 
@@ -372,13 +372,13 @@ def test_islands_pendants_and_peninsulas_by_hand():
     pos = np.vstack([pos, np.array(extra)])
     n = len(pos)
     table = make_table(pos, rows, L)
-    g = micro.particle_graph(table, n)
+    g = analysis.particle_graph(table, n)
     assert (g.n_vertices, g.n_edges, g.n_faces) == (36, 72, 36)
     assert g.euler_characteristic() == 0
     expected = np.zeros(n, dtype=np.int8)
-    expected[[base, base + 1]] = micro.PENDANT
-    expected[[base + 2, base + 3, d, e, f]] = micro.PENINSULA
-    expected[[g0, g0 + 1, g0 + 2, g0 + 3]] = micro.ISLAND
+    expected[[base, base + 1]] = analysis.PENDANT
+    expected[[base + 2, base + 3, d, e, f]] = analysis.PENINSULA
+    expected[[g0, g0 + 1, g0 + 2, g0 + 3]] = analysis.ISLAND
     np.testing.assert_array_equal(g.excluded, expected)
     np.testing.assert_allclose(g.face_areas(), 1.0)
     # the rows of the excluded contacts are not edges
@@ -390,9 +390,9 @@ def test_band_that_wraps_one_way_only_gives_no_graph():
     pos, rows, L = lattice_table(m=4)
     rows = [r for r in rows if r[2][1] == 0 and (r[1] - r[0]) % 4 in (1, 3)]
     table = make_table(pos, rows, L)
-    g = micro.particle_graph(table, len(pos))
+    g = analysis.particle_graph(table, len(pos))
     assert g.n_vertices == g.n_edges == g.n_faces == 0
-    assert np.all(g.excluded == micro.ISLAND)
+    assert np.all(g.excluded == analysis.ISLAND)
 
 
 def test_two_rings_through_one_particle_are_kept():
@@ -413,7 +413,7 @@ def test_two_rings_through_one_particle_are_kept():
             if k == m - 1:
                 shift[axis] = 1
             rows.append((a, b, tuple(shift)))
-    g = micro.particle_graph(make_table(pos, rows, L), len(pos))
+    g = analysis.particle_graph(make_table(pos, rows, L), len(pos))
     assert (g.n_vertices, g.n_edges, g.n_faces) == (7, 8, 1)
     assert g.euler_characteristic() == 0
     assert g.face_areas()[0] == pytest.approx(L * L)
@@ -426,23 +426,23 @@ def test_graph_needs_2d():
                                            for b in range(3) for c in range(3)],
                             np.eye(3) * 6.0), dt=0.0, rho=0.0))  # fmt: skip
     with pytest.raises(ValueError, match="2D"):
-        micro.particle_graph(run)
+        analysis.particle_graph(run)
 
 
 # ------------------------------------------------------------ snapshots
 def test_snapshot_round_trip_through_hdf5(tmp_path):
     assembly = read_dfile(reference_startfile("Dcircls_1002_2"))
     run = Run(scene(assembly, dt=0.0, rho=0.0))
-    snap = micro.snapshot(run)
+    snap = analysis.snapshot(run)
     with h5py.File(tmp_path / "s.h5", "w") as handle:
-        micro.write_snapshot(handle, snap)
+        analysis.write_snapshot(handle, snap)
     with h5py.File(tmp_path / "s.h5", "r") as handle:
-        back = micro.read_snapshot(handle)
+        back = analysis.read_snapshot(handle)
     np.testing.assert_array_equal(back["particles"]["pos"], run.pos)
     np.testing.assert_array_equal(back["contacts"]["sliding"], snap["contacts"]["sliding"])
     assert back["contacts"]["sliding"].dtype == bool
     assert back["attrs"]["d50"] == run.d50()
-    g = micro.Graph.from_arrays(back["graph"])
+    g = analysis.Graph.from_arrays(back["graph"])
     assert g.euler_characteristic() == 0
     assert back["graph"]["attrs"]["n_faces"] == g.n_faces
 
@@ -452,7 +452,7 @@ def test_rotation_vector_of_quaternions():
     axis = np.array([1.0, 2.0, 2.0]) / 3.0
     q = np.array([[math.cos(angle / 2), *(math.sin(angle / 2) * axis)], [1.0, 0, 0, 0],
                   [-math.cos(angle / 2), *(-math.sin(angle / 2) * axis)]])  # fmt: skip
-    theta = micro.quaternion_rotation_vector(q)
+    theta = analysis.quaternion_rotation_vector(q)
     np.testing.assert_allclose(theta[0], angle * axis, atol=1e-15)
     np.testing.assert_allclose(theta[1], 0.0)
     np.testing.assert_allclose(theta[2], angle * axis, atol=1e-15)
@@ -466,7 +466,7 @@ def test_graph_of_an_oval_assembly():
     sc = dataclasses.replace(scene(circle_like, dt=0.0, rho=0.0), assembly=assembly)
     sc.plugins["shape"] = "oval"
     run = Run(sc)
-    g = micro.particle_graph(run)
+    g = analysis.particle_graph(run)
     assert g.n_vertices > 900
     assert g.euler_characteristic() == 0
     assert np.all(g.face_areas() > 0)

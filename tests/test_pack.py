@@ -1,4 +1,4 @@
-"""``oval pack`` (oval_core.pack): small packs reach their targets, do not
+"""``oval pack`` (oval_core.apps.pack): small packs reach their targets, do not
 overlap, are reproducible, and bad requests are refused clearly."""
 
 from __future__ import annotations
@@ -12,9 +12,7 @@ import pytest
 from click.testing import CliRunner
 from conftest import REPO
 
-from oval_core.errors import InputError, PluginError
-from oval_core.legacy.dfile import format_dfile, read_dfile
-from oval_core.pack import (
+from oval_core.apps.pack import (
     eq2_ratio_bounds,
     pack,
     pack_command,
@@ -23,6 +21,8 @@ from oval_core.pack import (
     parse_size_dist,
     series,
 )
+from oval_core.errors import InputError, PluginError
+from oval_core.formats.dfile import format_dfile, read_dfile
 from oval_core.run import Run
 from oval_core.scene import RunParameters, Scene, Segment
 
@@ -270,7 +270,7 @@ def test_dim_ratio_makes_an_oblong_cell():
 
 
 def test_module_import_is_light():
-    code = "import sys, oval_core.pack; sys.exit('numba' in sys.modules)"
+    code = "import sys, oval_core.apps.pack; sys.exit('numba' in sys.modules)"
     assert subprocess.run([sys.executable, "-c", code]).returncode == 0
 
 
@@ -444,4 +444,4 @@ def test_third_party_shapes(tmp_path, monkeypatch):
 
 def test_make_startfiles_is_a_thin_wrapper():
     text = (REPO / "samples" / "make_startfiles.py").read_text()
-    assert "from oval_core.pack import" in text and "njit" not in text
+    assert "from oval_core.apps.pack import" in text and "njit" not in text

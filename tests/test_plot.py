@@ -15,7 +15,7 @@ from click.testing import CliRunner
 
 from oval_core.cli import main
 from oval_core.errors import InputError
-from oval_core.plot import (
+from oval_core.plotting.framework import (
     BUILTIN_TYPES,
     OPTION_FLAGS,
     ConfigFile,
@@ -302,7 +302,7 @@ THIRD_PARTY = '''\
 
 import numpy as np
 
-from oval_core.plot import PlotType
+from oval_core.plotting.framework import PlotType
 
 OVAL_PLUGIN = "plot.coordination"
 
@@ -346,7 +346,7 @@ def test_third_party_plot_type(gfiles, tmp_path, monkeypatch):
 def test_only_the_selected_type_is_imported(gfiles, tmp_path):
     code = (
         "import sys\n"
-        "from oval_core.plot import build_options, make_plot\n"
+        "from oval_core.plotting.framework import build_options, make_plot\n"
         f"make_plot('cell_def', [{str(gfiles['A'])!r}, {str(gfiles['B'])!r}], build_options(),"
         f" prefix={str(tmp_path / 'x')!r})\n"
         "print(sorted(m for m in sys.modules if m.startswith('oval_plugins.plot_types.')))\n"

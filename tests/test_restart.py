@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 from conftest import REPO, reference_startfile
 
-from oval_core.legacy import scene_from_legacy
-from oval_core.legacy.runfile import read_runfile, write_runfile
+from oval_core.formats.legacy import scene_from_legacy
+from oval_core.formats.runfile import read_runfile, write_runfile
 from oval_core.run import Run
 
 LOADCOMP = REPO / "samples" / "runfiles" / "LoadComp"

@@ -12,9 +12,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from oval_core.errors import InputError
-from oval_core.legacy import scene_from_legacy
-from oval_core.legacy.dfile import write_dfile
-from oval_core.legacy.runfile import (
+from oval_core.formats.dfile import write_dfile
+from oval_core.formats.legacy import scene_from_legacy
+from oval_core.formats.runfile import (
     GENERAL_LINES,
     format_runfile,
     fortran_int,

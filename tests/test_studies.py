@@ -1,4 +1,4 @@
-"""``oval bench accuracy`` and ``oval bench stability`` (oval_core.studies) on tiny sweeps."""
+"""``oval bench accuracy`` and ``oval bench stability`` (oval_core.apps.studies) on tiny sweeps."""
 
 from __future__ import annotations
 
@@ -10,9 +10,9 @@ import pytest
 from click.testing import CliRunner
 from conftest import disks
 
-from oval_core import studies
+from oval_core.apps import studies
 from oval_core.cli import main
-from oval_core.legacy.dfile import write_dfile
+from oval_core.formats.dfile import write_dfile
 
 SVG = "{http://www.w3.org/2000/svg}"
 

@@ -4,7 +4,7 @@ the void ratios, coordination numbers and overlaps the manual lists."""
 import pytest
 from conftest import reference_startfile, scene
 
-from oval_core.legacy.dfile import read_dfile
+from oval_core.formats.dfile import read_dfile
 from oval_core.run import Run
 
 # file: (void ratio, coordination number) as Table 5 prints them

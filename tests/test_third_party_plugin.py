@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from oval_core.legacy.dfile import read_dfile, write_dfile
+from oval_core.formats.dfile import read_dfile, write_dfile
 from oval_core.run import Run
 from oval_core.scene import Assembly, RunParameters, Scene, Segment
 from oval_plugins.writer_bfile import read_bfile

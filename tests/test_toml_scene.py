@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 
 from oval_core.errors import InputError
-from oval_core.legacy import scene_from_legacy
-from oval_core.legacy.dfile import read_dfile, write_dfile
-from oval_core.legacy.runfile import read_runfile
+from oval_core.formats.dfile import read_dfile, write_dfile
+from oval_core.formats.legacy import scene_from_legacy
+from oval_core.formats.runfile import read_runfile
+from oval_core.formats.toml_scene import format_scene_toml, read_scene_toml, write_scene_toml
 from oval_core.scene import Assembly, RunParameters, Segment
-from oval_core.toml_scene import format_scene_toml, read_scene_toml, write_scene_toml
 
 LOADCOMP = Path(__file__).resolve().parents[1] / "samples" / "runfiles" / "LoadComp"
 

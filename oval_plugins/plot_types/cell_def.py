@@ -13,8 +13,8 @@ elastic and inelastic parts; --sign shows only one sign.
 
 from __future__ import annotations
 
-from oval_core import plot_data as pd
-from oval_core.plot import PlotType
+from oval_core.plotting import data as pd
+from oval_core.plotting.framework import PlotType
 
 
 class CellDeformation(PlotType):

@@ -19,9 +19,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from oval_core import plot_data as pd
-from oval_core.plot import PlotType
-from oval_core.plot_svg import ARROW_LENGTH_D50, nice_number, rms
+from oval_core.plotting import data as pd
+from oval_core.plotting.framework import PlotType
+from oval_core.plotting.svg import ARROW_LENGTH_D50, nice_number, rms
 
 
 def rotation_gradients(cells, dtheta: np.ndarray) -> np.ndarray:

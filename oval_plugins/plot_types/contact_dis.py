@@ -10,9 +10,9 @@ inorm 1 is refused.
 
 from __future__ import annotations
 
-from oval_core import plot_data as pd
 from oval_core.errors import InputError
-from oval_core.plot import PlotType
+from oval_core.plotting import data as pd
+from oval_core.plotting.framework import PlotType
 
 
 class ContactDissipation(PlotType):

@@ -21,7 +21,7 @@ from __future__ import annotations
 import numpy as np
 
 from oval_core.errors import InputError
-from oval_core.plot import PlotType
+from oval_core.plotting.framework import PlotType
 
 CAPTIONS = {
     "translation": "relative translation",

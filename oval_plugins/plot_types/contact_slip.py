@@ -15,8 +15,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from oval_core import plot_data as pd
-from oval_core.plot import PlotType
+from oval_core.plotting import data as pd
+from oval_core.plotting.framework import PlotType
 
 
 class ContactSliding(PlotType):

@@ -15,8 +15,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from oval_core.plot import PlotType
-from oval_core.plot_svg import fmt, nice_number, rms
+from oval_core.plotting.framework import PlotType
+from oval_core.plotting.svg import fmt, nice_number, rms
 
 
 def turn(vectors: np.ndarray, angles: np.ndarray) -> np.ndarray:

@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from oval_core.plot import PlotType
-from oval_core.plot_svg import ARROW_LENGTH_D50, nice_number, rms
+from oval_core.plotting.framework import PlotType
+from oval_core.plotting.svg import ARROW_LENGTH_D50, nice_number, rms
 
 
 class ParticleMovements(PlotType):

@@ -42,8 +42,8 @@ from pathlib import Path
 import fortranformat as ff
 import numpy as np
 
+from oval_core.analysis import contact_table, particle_graph, quaternion_rotation_vector
 from oval_core.hookspecs import hookimpl
-from oval_core.micro import contact_table, particle_graph, quaternion_rotation_vector
 
 #: Version of oval's F-file layouts, the Fa-file's ``file_identifier`` (i3).
 FILE_IDENTIFIER = 1

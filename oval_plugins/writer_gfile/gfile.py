@@ -5,7 +5,7 @@ At the start of every segment with ``iplot = 1`` the writer leaves
 segment number, ``<name>`` the run's core name. OVAL's G-files were
 unformatted binaries that only OVALPLOT could read; oval's are HDF5 (the
 design's choice for the binary legacy files), holding one
-:func:`oval_core.micro.snapshot`: everything a plot of one state needs
+:func:`oval_core.analysis.snapshot`: everything a plot of one state needs
 (particle positions, orientations and shapes, contacts with forces, branch
 vectors, normals and sliding, the cell, stress, D50, the fabric, the
 cumulative energies and, in 2D, the particle graph with its DCEL). Rate
@@ -18,8 +18,8 @@ from pathlib import Path
 
 import h5py
 
+from oval_core.analysis import read_snapshot, snapshot, write_snapshot
 from oval_core.hookspecs import hookimpl
-from oval_core.micro import read_snapshot, snapshot, write_snapshot
 
 GFILE_FORMAT = "oval-gfile"
 
@@ -49,7 +49,7 @@ def read_gfile(path: str | Path) -> dict:
 
     ``data["particles"]["pos"]``, ``data["contacts"]["fn"]``,
     ``data["cell"]["F"]``, ``data["attrs"]["d50"]``; in 2D
-    ``oval_core.micro.Graph.from_arrays(data["graph"])`` rebuilds the graph.
+    ``oval_core.analysis.Graph.from_arrays(data["graph"])`` rebuilds the graph.
     """
     with h5py.File(path, "r") as handle:
         data = read_snapshot(handle)

@@ -5,7 +5,7 @@
   columns of other plugins in ``/macro/extra``. Dimension scales ``record``,
   ``row`` and ``col`` name the axes, so xarray (h5netcdf engine) reads the
   group as a Dataset.
-* ``/snapshots/<index>``: micro snapshots (:func:`oval_core.micro.snapshot`,
+* ``/snapshots/<index>``: micro snapshots (:func:`oval_core.analysis.snapshot`,
   the G-file schema), at the start of each segment with ``imicro`` or
   ``iplot`` set, and every K-th output record when the scene sets
   ``plugin_params["writer.hdf5"]["snapshot_every"] = K``.
@@ -23,8 +23,8 @@ import h5py
 import numpy as np
 
 import oval_core
+from oval_core.analysis import read_snapshot, snapshot, write_snapshot
 from oval_core.hookspecs import hookimpl
-from oval_core.micro import read_snapshot, snapshot, write_snapshot
 
 ARCHIVE_FORMAT = "oval-archive"
 ARCHIVE_VERSION = 1

@@ -3,14 +3,14 @@ kinetic + elastic energy (the leapfrog's O(dt²) error, no drift).
 
 Both versions cover the same time and the same collisions; the default one
 takes 10× the time step of the long one (see ``GAS_SHORT``/``GAS_LONG`` in
-:mod:`oval_core.studies` for the bounds and their measurement).
+:mod:`oval_core.apps.studies` for the bounds and their measurement).
 """
 
 from __future__ import annotations
 
 import pytest
 
-from oval_core import studies
+from oval_core.apps import studies
 
 
 def _drift(steps, tmp_path):

@@ -1,7 +1,7 @@
-"""The stability matrix of :mod:`oval_core.studies`: stiff and extreme cases,
+"""The stability matrix of :mod:`oval_core.apps.studies`: stiff and extreme cases,
 each a stable run or a refusal that names its cause.
 
-The cases are defined once, in ``oval_core.studies.STABILITY_CASES``; ``oval
+The cases are defined once, in ``oval_core.apps.studies.STABILITY_CASES``; ``oval
 bench stability`` prints the same table. Cases whose shape plugin is not
 installed (ovals, ellipses) are skipped.
 """
@@ -13,7 +13,7 @@ import re
 import numpy as np
 import pytest
 
-from oval_core import studies
+from oval_core.apps import studies
 
 
 def _params():

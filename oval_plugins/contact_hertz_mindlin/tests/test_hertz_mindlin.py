@@ -468,7 +468,7 @@ def _reference(name):
     path = SHARED / "reference" / "startfiles" / name
     if not path.exists():
         pytest.skip(f"{path} is not available (../shared absent)")
-    from oval_core.legacy.dfile import read_dfile
+    from oval_core.formats.dfile import read_dfile
 
     return read_dfile(path)
 

@@ -9,8 +9,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from oval_core import plot_data as pd
-from oval_core.plot import BUILTIN_TYPES, build_options, make_plot, resolve_type
+from oval_core.plotting import data as pd
+from oval_core.plotting.framework import BUILTIN_TYPES, build_options, make_plot, resolve_type
 
 SVG = "{http://www.w3.org/2000/svg}"
 STATUS = {"part_posn", "graph", "contact_forc", "contact_stress"}
@@ -452,7 +452,7 @@ def test_ovals_and_ellipses_are_drawn_with_their_outlines(gfiles, tmp_path):
 
 def test_dislocations_count(gfiles, tmp_path, states):
     plugin = resolve_type("contact_disloc")
-    from oval_core.plot import PlotContext
+    from oval_core.plotting.framework import PlotContext
 
     ctx = PlotContext(plugin=plugin, states=states[:2], opts=build_options(istran=2))
     b, threshold, hot, (e1, e2, starts, vectors) = plugin.lines(ctx)

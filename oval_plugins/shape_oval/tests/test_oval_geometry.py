@@ -10,7 +10,7 @@ import pytest
 from oval_helpers import boundary, ovals, reference_startfile, scene
 
 from oval_core.errors import InputError
-from oval_core.legacy.dfile import read_dfile
+from oval_core.formats.dfile import read_dfile
 from oval_core.run import Run
 from oval_plugins.shape_oval import Oval, arc_geometry, area_and_polar_moment, ratio_bounds
 

@@ -10,9 +10,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from oval_core import micro
+from oval_core import analysis
+from oval_core.formats.dfile import read_dfile
 from oval_core.hookspecs import hookimpl
-from oval_core.legacy.dfile import read_dfile
 from oval_core.run import Run
 from oval_core.scene import RunParameters, Scene, Segment
 from oval_plugins.writer_ffiles import (
@@ -101,11 +101,11 @@ class Capture:
 
     @hookimpl
     def oval_segment_start(self, run, segment, index):
-        table = micro.contact_table(run)
+        table = analysis.contact_table(run)
         self.states[index] = {
             "table": table,
-            "graph": micro.particle_graph(run) if run.dim == 2 else None,
-            "fabric": micro.fabric(table, run.n, run.dim),
+            "graph": analysis.particle_graph(run) if run.dim == 2 else None,
+            "fabric": analysis.fabric(table, run.n, run.dim),
             "pos": run.pos.copy(),
             "orient": run.orient.copy(),
             "radius": run.radius.copy(),
@@ -264,7 +264,7 @@ def test_fb_round_trip(circles):
         np.testing.assert_allclose(fb["theta"], state["orient"][:, 0], rtol=1e-9, atol=1e-300)
         graph = state["graph"]
         np.testing.assert_array_equal(fb["hv"], graph.hv_rows())
-        assert np.all((fb["hv"] == 0) == (graph.excluded != micro.IN_GRAPH))
+        assert np.all((fb["hv"] == 0) == (graph.excluded != analysis.IN_GRAPH))
 
 
 def test_fc_round_trip(circles):
@@ -354,7 +354,7 @@ def test_tstar_column_from_the_contact_plugin(tmp_path, monkeypatch):
     assert paths["Fc"].name == "Fc007test"
     lines = check_columns(paths["Fc"], FC_2D + (TSTAR,))
     fc = read_fc(paths["Fc"])
-    entry = micro.contact_table(run)["entry"]
+    entry = analysis.contact_table(run)["entry"]
     np.testing.assert_allclose(fc["Tstar"], entry * 1e-3, rtol=1e-5)
     assert len(lines[0]) == 156
 
@@ -374,7 +374,7 @@ def test_3d_files(spheres):
     fb = read_fb(out / "Fb001test")
     np.testing.assert_allclose(fb["radius"], state["radius"], rtol=1e-9)
     np.testing.assert_allclose(fb["x"], state["pos"], rtol=1e-9)
-    theta = micro.quaternion_rotation_vector(state["orient"])
+    theta = analysis.quaternion_rotation_vector(state["orient"])
     np.testing.assert_allclose(fb["theta"], theta, rtol=1e-9, atol=1e-300)
     fc = read_fc(out / "Fc001test")
     table = state["table"]

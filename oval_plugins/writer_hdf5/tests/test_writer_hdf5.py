@@ -10,9 +10,9 @@ import h5py
 import numpy as np
 import pytest
 
-from oval_core import micro
+from oval_core import analysis
+from oval_core.formats.dfile import read_dfile
 from oval_core.hookspecs import hookimpl
-from oval_core.legacy.dfile import read_dfile
 from oval_core.run import Run
 from oval_core.scene import RunParameters, Scene, Segment
 from oval_plugins.writer_hdf5 import ARCHIVE_FORMAT, HDF5Writer, archive_path, read_archive
@@ -46,13 +46,13 @@ class Capture:
 
     @hookimpl(tryfirst=True)
     def oval_output(self, run, record):
-        record["extra"] = micro.afile_extra(run)
+        record["extra"] = analysis.afile_extra(run)
         self.records.append({k: (np.copy(v) if isinstance(v, np.ndarray) else v)
                              for k, v in record.items()})  # fmt: skip
 
     @hookimpl
     def oval_segment_start(self, run, segment, index):
-        self.starts[index] = {"pos": run.pos.copy(), "fn": micro.contact_table(run)["fn"]}
+        self.starts[index] = {"pos": run.pos.copy(), "fn": analysis.contact_table(run)["fn"]}
 
 
 SEGMENTS = [
@@ -92,7 +92,7 @@ def test_macro_time_series_round_trip(archive):
         assert macro[key].shape == (len(records), 3, 3)
         np.testing.assert_array_equal(macro[key], np.array([r[key] for r in records]))
     extra = macro["extra"]
-    assert set(extra) == set(micro.fabric_labels(2))
+    assert set(extra) == set(analysis.fabric_labels(2))
     np.testing.assert_array_equal(extra["F(1,1)"], [r["extra"]["F(1,1)"] for r in records])
     np.testing.assert_array_equal(extra["faces"], [r["extra"]["faces"] for r in records])
 
@@ -128,7 +128,7 @@ def test_snapshots(archive):
             np.testing.assert_array_equal(snap["contacts"]["fn"], start["fn"])
         record = snap["attrs"]["record"]
         assert snap["attrs"]["timer"] == data["macro"]["timer"][record]
-        assert micro.Graph.from_arrays(snap["graph"]).euler_characteristic() == 0
+        assert analysis.Graph.from_arrays(snap["graph"]).euler_characteristic() == 0
 
 
 def test_each_record_is_on_disk_before_the_run_ends(tmp_path):

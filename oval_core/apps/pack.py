@@ -1149,7 +1149,7 @@ def _pack_drawn(
         result = wrap(st.assembly)
         # the report is that of the file as written: 17 digits read back bit
         # for bit, so the text is formatted, read again and measured
-        from oval_core.legacy.dfile import format_dfile, read_dfile
+        from oval_core.formats.dfile import format_dfile, read_dfile
 
         path = Path(tmp) / "Dpack"
         path.write_text(format_dfile(result), encoding="ascii")
@@ -1399,7 +1399,7 @@ def series_paths(output: str | Path, count: int) -> list[Path]:
 
 def write_pack(path: str | Path, assembly: Assembly) -> Path:
     """Write a packed assembly as a D-file (manual §9, 1pe25.17: full precision)."""
-    from oval_core.legacy.dfile import write_dfile
+    from oval_core.formats.dfile import write_dfile
 
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)

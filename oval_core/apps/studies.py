@@ -691,14 +691,14 @@ def load_study_scene(first: str, second: str | None = None) -> tuple[str, Scene 
     if second is None and " " in first.strip() and not Path(first).exists():
         first, second = first.split(None, 1)
     if second is None:
-        from oval_core.toml_scene import read_scene_toml
+        from oval_core.formats.toml_scene import read_scene_toml
 
         if Path(first).suffix != ".toml":
             raise InputError(f"a SCENE is a built-in name ({', '.join(IMPACT_SCENES)}), a .toml "
                              "scene, or a RunFile and its StartFile", file=first)  # fmt: skip
         scene = read_scene_toml(first)
         return Path(first).stem, scene
-    from oval_core.legacy import scene_from_legacy
+    from oval_core.formats.legacy import scene_from_legacy
 
     scene = scene_from_legacy(first, second)
     return f"{Path(first).name}+{Path(second).name}", scene

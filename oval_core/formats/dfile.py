@@ -32,7 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from oval_core.errors import InputError
-from oval_core.legacy.runfile import fortran_int, fortran_real
+from oval_core.formats.runfile import fortran_int, fortran_real
 from oval_core.scene import Assembly
 
 __all__ = ["read_dfile", "write_dfile", "format_dfile", "PARTICLE_FIELDS"]

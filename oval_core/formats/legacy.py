@@ -9,8 +9,8 @@ from __future__ import annotations
 from pathlib import Path
 
 from oval_core.errors import InputError
-from oval_core.legacy.dfile import format_dfile, read_dfile, write_dfile
-from oval_core.legacy.runfile import GENERAL_LINES, read_runfile, write_runfile
+from oval_core.formats.dfile import format_dfile, read_dfile, write_dfile
+from oval_core.formats.runfile import GENERAL_LINES, read_runfile, write_runfile
 from oval_core.scene import IMODEL_PLUGINS, KSHAPE_PLUGINS, Scene
 
 __all__ = [
@@ -56,7 +56,7 @@ def read_startfile(startfile, istart: int, runfile: str, line: int | None):
     ``istart`` says which kind the file is (1 D, 2 E, 3 C); an HDF5 file
     given with the wrong istart is refused with the istart it needs.
     """
-    from oval_core.restart import read_cfile, read_efile
+    from oval_core.formats.restart import read_cfile, read_efile
 
     path = Path(startfile)
     is_hdf5 = path.exists() and path.read_bytes()[:8] == b"\x89HDF\r\n\x1a\n"

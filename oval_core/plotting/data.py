@@ -97,7 +97,7 @@ class State:
     d50: float
     timer: float
     contacts: Contacts
-    graph: object  # oval_core.micro.Graph
+    graph: object  # oval_core.analysis.Graph
     raw: dict = field(repr=False, default_factory=dict)
 
     @property
@@ -136,7 +136,7 @@ def load_state(path: str | Path) -> State:
     """Read a G-file (HDF5, written by ``writer.gfile``) into a :class:`State`."""
     import h5py
 
-    from oval_core.micro import Graph, read_snapshot
+    from oval_core.analysis import Graph, read_snapshot
 
     path = Path(path)
     try:

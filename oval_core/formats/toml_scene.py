@@ -25,7 +25,7 @@ A scene file::
 
     [plugin_params."contact.linear"]      # free tables handed to each plugin
 
-Values are checked exactly as in a RunFile (:mod:`oval_core.legacy.runfile`);
+Values are checked exactly as in a RunFile (:mod:`oval_core.formats.runfile`);
 errors name the TOML file, the line of the key where it can be found, and
 the key.
 """
@@ -41,8 +41,8 @@ from dataclasses import fields
 from pathlib import Path
 
 from oval_core.errors import InputError
-from oval_core.legacy import check_istart, default_plugins, read_startfile
-from oval_core.legacy.runfile import (
+from oval_core.formats.legacy import check_istart, default_plugins, read_startfile
+from oval_core.formats.runfile import (
     GENERAL_FIELDS,
     SEGMENT_FIELDS,
     check_general,
@@ -190,7 +190,7 @@ def read_scene_toml(path: str | Path) -> Scene:
 
     ``startfile`` (required) is a D-file, relative to the TOML file's folder;
     ``Scene.startfile`` is its resolved path and ``Scene.assembly`` what
-    :func:`~oval_core.legacy.dfile.read_dfile` makes of it. Missing
+    :func:`~oval_core.formats.dfile.read_dfile` makes of it. Missing
     ``[params]`` keys take the :class:`~oval_core.scene.RunParameters`
     defaults, missing segment keys the :class:`~oval_core.scene.Segment`
     defaults; at least one ``[[segment]]`` is required. ``name`` defaults

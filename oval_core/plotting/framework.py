@@ -181,7 +181,7 @@ def read_config(path: str | Path) -> ConfigFile:
     line. A file of 24 lines (before 0.4, without ``sclwid``) is accepted.
     Errors name the file, the line and the field.
     """
-    from oval_core.legacy.runfile import fortran_int, fortran_real
+    from oval_core.formats.runfile import fortran_int, fortran_real
 
     path = Path(path)
     where = str(path)
@@ -289,7 +289,7 @@ class PlotOptions:
     ilabel: int = 0
     istran: int = 0
     iplast: int = 0
-    layout: object = None  # oval_core.plot_svg.Layout
+    layout: object = None  # oval_core.plotting.svg.Layout
     config: ConfigFile | None = None
     given: frozenset = field(default_factory=frozenset)  # options set on the command line
 
@@ -298,9 +298,9 @@ class PlotOptions:
 class PlotContext:
     """What a plot type's ``draw`` works with.
 
-    ``states`` the G-files (:class:`oval_core.plot_data.State`, the first is
+    ``states`` the G-files (:class:`oval_core.plotting.data.State`, the first is
     the reference whose geometry is drawn), ``opts`` the :class:`PlotOptions`,
-    ``canvas`` the :class:`oval_core.plot_svg.Canvas`. The helpers compute
+    ``canvas`` the :class:`oval_core.plotting.svg.Canvas`. The helpers compute
     the movement the options ask for and draw the usual kinds of plot.
     """
 
@@ -320,7 +320,7 @@ class PlotContext:
         """The movement of the plot: A → B (two G-files), or its elastic,
         inelastic or total part (three, ielast); relative to the mean field
         when idef = 1 (or ``relative``)."""
-        from oval_core import plot_data as pd
+        from oval_core.plotting import data as pd
 
         key = ("motion", relative)
         if key not in self._cache:
@@ -334,14 +334,14 @@ class PlotContext:
 
     def total(self):
         """The whole movement A → B (for |D̄| and the mean field L̄)."""
-        from oval_core import plot_data as pd
+        from oval_core.plotting import data as pd
 
         if "total" not in self._cache:
             self._cache["total"] = pd.total_motion(self.states[0], self.states[1])
         return self._cache["total"]
 
     def cells(self):
-        from oval_core import plot_data as pd
+        from oval_core.plotting import data as pd
 
         if "cells" not in self._cache:
             self._cache["cells"] = pd.void_cells(self.ref)
@@ -349,7 +349,7 @@ class PlotContext:
 
     def filter(self, reference):
         """Φ of §21.4 for this plot (``reference`` is Φ of filter 1)."""
-        from oval_core import plot_data as pd
+        from oval_core.plotting import data as pd
 
         o = self.opts
         if self.plugin.filters == "stress":
@@ -358,7 +358,7 @@ class PlotContext:
 
     # ---- words for the header
     def filter_words(self) -> str:
-        from oval_core.plot_data import MOVEMENT_FILTERS, STRESS_FILTERS
+        from oval_core.plotting.data import MOVEMENT_FILTERS, STRESS_FILTERS
 
         o = self.opts
         names = STRESS_FILTERS if self.plugin.filters == "stress" else MOVEMENT_FILTERS
@@ -398,7 +398,7 @@ class PlotContext:
         the kept mask."""
         import numpy as np
 
-        from oval_core import plot_svg as ps
+        from oval_core.plotting import svg as ps
 
         state = self.ref if state is None else state
         c = state.contacts
@@ -432,8 +432,8 @@ class PlotContext:
         """Lines for contact stress contributions (ktype 4 and 18): with ialin 0 the
         magnitude C : Φ / (D50² |Φ|) (eq. 19) as widths, blue/red by sign; with
         ialin 1 the alignment C : Φ / (|C| |Φ|) (eq. 20) as colours. Returns the values."""
-        from oval_core import plot_data as pd
-        from oval_core import plot_svg as ps
+        from oval_core.plotting import data as pd
+        from oval_core.plotting import svg as ps
 
         canvas = self.canvas
         if self.opts.ialin == 1:
@@ -456,7 +456,7 @@ class PlotContext:
         rms). With ``sign`` positive or negative, the other values are left white."""
         import numpy as np
 
-        from oval_core import plot_svg as ps
+        from oval_core.plotting import svg as ps
 
         values = np.asarray(values, dtype=float)
         shown = values.copy()
@@ -581,8 +581,8 @@ def check_options(plugin: PlotType, opts: PlotOptions, n_files: int) -> None:
 def make_plot(type_name: str, gfiles, opts: PlotOptions, prefix: str | None = None,
               fmt: str = "svg") -> Path:  # fmt: skip
     """Make one plot; return the path written."""
-    from oval_core import plot_data as pd
-    from oval_core import plot_svg as ps
+    from oval_core.plotting import data as pd
+    from oval_core.plotting import svg as ps
 
     plugin = resolve_type(type_name)
     if opts.config is not None and opts.config.iplast and "ielast" in plugin.options:
@@ -614,7 +614,7 @@ def make_plot(type_name: str, gfiles, opts: PlotOptions, prefix: str | None = No
 def header_texts(ctx: PlotContext) -> tuple[str, str, str, str]:
     """Left and right header, left and right footer (§19.1)."""
     import oval_core
-    from oval_core import plot_svg as ps
+    from oval_core.plotting import svg as ps
 
     plugin, opts = ctx.plugin, ctx.opts
     left = plugin.describe(ctx)
@@ -896,7 +896,7 @@ def plot_command(gfiles, type_name, prefix, fmt, config_path, idef, inorm, ifilt
 
 def build_options(config_path=None, **given) -> PlotOptions:
     """PlotOptions from the flags (None = not given) over a ConfigFile over the defaults."""
-    from oval_core.plot_svg import Layout
+    from oval_core.plotting.svg import Layout
 
     cfg = read_config(config_path) if config_path else None
     base = cfg or ConfigFile()

@@ -12,7 +12,7 @@ from __future__ import annotations
 import statistics
 import time
 
-from oval_core.legacy.dfile import read_dfile
+from oval_core.formats.dfile import read_dfile
 from oval_core.scene import KSHAPE_PLUGINS, RunParameters, Scene, Segment
 
 
