@@ -37,9 +37,11 @@ an arc so flat that a circle would lose precision) are tested as segments.
 Performance: ``pair_contact`` reads the two particles' rows into scalars
 and hands them to array-free functions (the common case inlined). Array
 stores inside branchy code make numba keep reference counts on the arrays,
-atomic calls on every pair that cost more than the geometry, so the cache
-of cos θ and sin θ in the params row (filled once per particle and step) is
-refreshed by a separate small function.
+atomic calls on every pair that cost more than the geometry, so the kernel
+stores nothing: it only reads. cos θ and sin θ come from ``orient[:, 1:3]``,
+which the core's planar rotation integrator keeps current as it turns each
+particle (``oval_core.kernels.rotation``); the params row holds only the
+fixed geometry of the oval.
 """
 
 import math
