@@ -55,3 +55,24 @@ class SimulationError(OvalError):
         if restart_file:
             message = f"{message} (emergency restart file written: {restart_file})"
         super().__init__(message)
+
+
+def user_errors(func):
+    """Decorate a click command: an :class:`OvalError` becomes one line on
+    stderr (``oval: error: …``) and the error's exit code. The one place the
+    command line turns errors into exit codes; ``oval``'s own commands and
+    applications' commands use it alike."""
+    import functools
+    import sys
+
+    @functools.wraps(func)
+    def wrapper(*args, **kwargs):
+        try:
+            return func(*args, **kwargs)
+        except OvalError as exc:
+            import click
+
+            click.echo(f"oval: error: {exc}", err=True)
+            sys.exit(exc.exit_code)
+
+    return wrapper

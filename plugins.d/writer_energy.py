@@ -24,7 +24,7 @@ from __future__ import annotations
 import csv
 from pathlib import Path
 
-from oval_core.hookspecs import hookimpl
+from oval_core.api import WriterPlugin, hookimpl
 
 OVAL_PLUGIN = "writer.energy"
 OVAL_PLUGIN_OBJECT = "plugin"
@@ -42,10 +42,9 @@ COLUMNS = (
 )
 
 
-class EnergyWriter:
+class EnergyWriter(WriterPlugin):
     """Writes ``<name>.energy.csv`` in ``run.out_dir``, one row per output record."""
 
-    kind = "writer"
     name = "energy"
 
     def __init__(self) -> None:

@@ -13,8 +13,8 @@ elastic and inelastic parts; --sign shows only one sign.
 
 from __future__ import annotations
 
-from oval_core.plotting import data as pd
-from oval_core.plotting.framework import PlotType
+from oval_core.api import PlotType
+from oval_core.api import plot_data as pd
 
 
 class CellDeformation(PlotType):

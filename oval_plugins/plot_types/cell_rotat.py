@@ -18,8 +18,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from oval_core.plotting import data as pd
-from oval_core.plotting.framework import PlotType
+from oval_core.api import PlotType
+from oval_core.api import plot_data as pd
 
 
 def cell_mean_rotation(cells, dtheta: np.ndarray) -> np.ndarray:

@@ -19,9 +19,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from oval_core.plotting import data as pd
-from oval_core.plotting.framework import PlotType
-from oval_core.plotting.svg import ARROW_LENGTH_D50, nice_number, rms
+from oval_core.api import ARROW_LENGTH_D50, PlotType, nice_number, rms
+from oval_core.api import plot_data as pd
 
 
 def rotation_gradients(cells, dtheta: np.ndarray) -> np.ndarray:

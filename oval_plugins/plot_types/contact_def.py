@@ -16,9 +16,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from oval_core.plotting import data as pd
-from oval_core.plotting.framework import PlotType
-from oval_core.plotting.svg import sign_colour, tint
+from oval_core.api import PlotType, sign_colour, tint
+from oval_core.api import plot_data as pd
 
 
 def dual_vectors(cells) -> np.ndarray:

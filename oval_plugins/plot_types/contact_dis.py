@@ -10,9 +10,8 @@ inorm 1 is refused.
 
 from __future__ import annotations
 
-from oval_core.errors import InputError
-from oval_core.plotting import data as pd
-from oval_core.plotting.framework import PlotType
+from oval_core.api import InputError, PlotType
+from oval_core.api import plot_data as pd
 
 
 class ContactDissipation(PlotType):

@@ -27,8 +27,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from oval_core.plotting.framework import PlotType
-from oval_core.plotting.svg import BLUE, RED, hex_colour, rms, sign_colour
+from oval_core.api import BLUE, RED, PlotType, hex_colour, rms, sign_colour
 
 #: the largest angle between a link and the tangents of its two contacts
 MAX_ANGLE_DEGREES = 45.0

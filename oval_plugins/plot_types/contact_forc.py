@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from oval_core.plotting import data as pd
-from oval_core.plotting.framework import PlotType
+from oval_core.api import PlotType
+from oval_core.api import plot_data as pd
 
 
 class ContactForces(PlotType):

@@ -20,8 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from oval_core.errors import InputError
-from oval_core.plotting.framework import PlotType
+from oval_core.api import InputError, PlotType
 
 CAPTIONS = {
     "translation": "relative translation",

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from oval_core.plotting.framework import PlotType
+from oval_core.api import PlotType
 
 
 class ParticleGraph(PlotType):

@@ -15,8 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from oval_core.plotting.framework import PlotType
-from oval_core.plotting.svg import fmt, nice_number, rms
+from oval_core.api import PlotType, fmt, nice_number, rms
 
 
 def turn(vectors: np.ndarray, angles: np.ndarray) -> np.ndarray:

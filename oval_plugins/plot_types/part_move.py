@@ -10,8 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from oval_core.plotting.framework import PlotType
-from oval_core.plotting.svg import ARROW_LENGTH_D50, nice_number, rms
+from oval_core.api import ARROW_LENGTH_D50, PlotType, nice_number, rms
 
 
 class ParticleMovements(PlotType):

@@ -25,9 +25,7 @@ def sample_gfiles(folder: str | Path, *, load: float = 600.0, step: float = 100.
                   startfile: str | Path = STARTFILE) -> dict[str, Path]:  # fmt: skip
     """Run the sample (unless its G-files are already in ``folder``); return the
     G-files by role: ``start``, ``A``, ``B``, ``C``."""
-    from oval_core.formats.legacy import scene_from_legacy
-    from oval_core.formats.runfile import read_runfile, write_runfile
-    from oval_core.run import Run
+    from oval_core.api import Run, read_runfile, scene_from_legacy, write_runfile
 
     folder = Path(folder)
     name = "PlotSample"

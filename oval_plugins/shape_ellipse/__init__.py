@@ -11,8 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from oval_core.api import ShapeData, ShapePlugin
-from oval_core.errors import InputError
+from oval_core.api import InputError, ShapeData, ShapePlugin
 from oval_plugins.shape_ellipse import kernels as k
 
 

@@ -19,8 +19,7 @@ import math
 
 import numpy as np
 
-from oval_core.api import ShapeData, ShapePlugin
-from oval_core.errors import InputError
+from oval_core.api import InputError, ShapeData, ShapePlugin
 from oval_plugins.shape_oval import kernels as k
 
 #: an arc whose radius exceeds this many particle sizes is treated as a

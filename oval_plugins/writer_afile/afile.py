@@ -20,8 +20,8 @@ from pathlib import Path
 
 import numpy as np
 
-import oval_core
-from oval_core.hookspecs import hookimpl
+from oval_core.api import WriterPlugin, hookimpl
+from oval_core.api import __version__ as oval_version
 
 #: The keys of the header block, in order.
 HEADER_KEYS = (
@@ -117,7 +117,7 @@ def header_lines(run) -> list[str]:
         "kratio": float(params.kratio),
         "frict": float(params.frict),
         "dt": float(run.dt),
-        "version": f"oval-{oval_core.__version__}",
+        "version": f"oval-{oval_version}",
     }
     lines = []
     for key in HEADER_KEYS:
@@ -146,10 +146,9 @@ def record_row(dim: int, record: dict, extra_labels: list[str]) -> list[str]:
     return cells
 
 
-class AFileWriter:
+class AFileWriter(WriterPlugin):
     """Writes ``A<name>.txt`` in ``run.out_dir``."""
 
-    kind = "writer"
     name = "afile"
 
     def __init__(self) -> None:

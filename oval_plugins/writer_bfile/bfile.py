@@ -27,13 +27,13 @@ from typing import IO
 import fortranformat as ff
 import numpy as np
 
-import oval_core
-from oval_core.hookspecs import hookimpl
+from oval_core.api import WriterPlugin, hookimpl
+from oval_core.api import __version__ as oval_version
 
 FORMAT_2D = 2
 FORMAT_3D = 3
 HEADER_FORMAT = "(i4,2x,a50,2x,a20)"
-VERSION = f"oval-{oval_core.__version__}"
+VERSION = f"oval-{oval_version}"
 
 # A field is (name, edit descriptor); name None is pure spacing (nX).
 # Names "defout12" / "stress23" are the (1-based) components of the 3×3
@@ -203,10 +203,9 @@ def format_record(dim: int, record: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-class BFileWriter:
+class BFileWriter(WriterPlugin):
     """Writes ``B<name>`` in ``run.out_dir``: header at run start, one record per output."""
 
-    kind = "writer"
     name = "bfile"
 
     def __init__(self) -> None:

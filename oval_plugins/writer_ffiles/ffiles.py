@@ -42,8 +42,13 @@ from pathlib import Path
 import fortranformat as ff
 import numpy as np
 
-from oval_core.analysis import contact_table, particle_graph, quaternion_rotation_vector
-from oval_core.hookspecs import hookimpl
+from oval_core.api import (
+    WriterPlugin,
+    contact_table,
+    hookimpl,
+    particle_graph,
+    quaternion_rotation_vector,
+)
 
 #: Version of oval's F-file layouts, the Fa-file's ``file_identifier`` (i3).
 FILE_IDENTIFIER = 1
@@ -323,10 +328,9 @@ def write_ffiles(run, index: int, out_dir: str | Path | None = None) -> dict[str
     return paths
 
 
-class FFilesWriter:
+class FFilesWriter(WriterPlugin):
     """Writes the F-files at the start of each segment with ``imicro = 1``."""
 
-    kind = "writer"
     name = "ffiles"
 
     @hookimpl

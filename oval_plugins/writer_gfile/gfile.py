@@ -18,8 +18,7 @@ from pathlib import Path
 
 import h5py
 
-from oval_core.analysis import read_snapshot, snapshot, write_snapshot
-from oval_core.hookspecs import hookimpl
+from oval_core.api import WriterPlugin, hookimpl, read_snapshot, snapshot, write_snapshot
 
 GFILE_FORMAT = "oval-gfile"
 
@@ -58,10 +57,9 @@ def read_gfile(path: str | Path) -> dict:
     return data
 
 
-class GFileWriter:
+class GFileWriter(WriterPlugin):
     """Writes a G-file at the start of each segment with ``iplot = 1``."""
 
-    kind = "writer"
     name = "gfile"
 
     @hookimpl

@@ -22,9 +22,8 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-import oval_core
-from oval_core.analysis import read_snapshot, snapshot, write_snapshot
-from oval_core.hookspecs import hookimpl
+from oval_core.api import WriterPlugin, hookimpl, read_snapshot, snapshot, write_snapshot
+from oval_core.api import __version__ as oval_version
 
 ARCHIVE_FORMAT = "oval-archive"
 ARCHIVE_VERSION = 1
@@ -80,7 +79,7 @@ class _Archive:
         attrs = self.file.attrs
         attrs["format"] = ARCHIVE_FORMAT
         attrs["format_version"] = ARCHIVE_VERSION
-        attrs["oval_version"] = oval_core.__version__
+        attrs["oval_version"] = oval_version
         attrs["name"] = run.scene.name
         attrs["runfile"] = str(run.scene.runfile or "")
         attrs["startfile"] = str(run.scene.startfile or "")
@@ -184,10 +183,9 @@ class _Archive:
         self.file.close()
 
 
-class HDF5Writer:
+class HDF5Writer(WriterPlugin):
     """Writes the run archive ``<name>.h5`` (see the module docstring)."""
 
-    kind = "writer"
     name = "hdf5"
 
     def __init__(self) -> None:

@@ -22,8 +22,8 @@ from rich.progress import (
     TimeRemainingColumn,
 )
 
-import oval_core
-from oval_core.hookspecs import hookimpl
+from oval_core.api import WriterPlugin, hookimpl
+from oval_core.api import __version__ as oval_version
 
 #: The diagnostic table (manual §11): (record key, column label, width, format).
 TABLE_COLUMNS = (
@@ -76,7 +76,7 @@ def start_lines(run) -> list[str]:
     """The start-of-run summary, from ``run.summary_start``; missing items are skipped."""
     info = dict(getattr(run, "summary_start", None) or {})
     scene = run.scene
-    lines = [f"Program oval: version oval-{oval_core.__version__}"]
+    lines = [f"Program oval: version oval-{oval_version}"]
     runfile = getattr(scene, "runfile", "") or scene.name
     startfile = getattr(scene, "startfile", "")
     lines.append(f"RunFile: {runfile}")
@@ -162,10 +162,9 @@ def end_lines(summary: dict) -> list[str]:
     return lines
 
 
-class ScreenWriter:
+class ScreenWriter(WriterPlugin):
     """Prints the §11 screen output to stdout; a progress bar on a terminal's stderr."""
 
-    kind = "writer"
     name = "screen"
 
     def __init__(self) -> None:

@@ -19,8 +19,7 @@ import math
 from numbers import Real
 
 import numpy as np
-from oval_core.api import ContactPlugin
-from oval_core.errors import PluginError
+from oval_core.api import ContactPlugin, PluginError
 
 __version__ = "0.1.0"
 
