@@ -7,29 +7,16 @@ input and plugin problems, 3 for a run stopped by its guards).
 
 from __future__ import annotations
 
-import functools
 import sys
 from pathlib import Path
 
 import click
 
 from oval_core import __version__
-from oval_core.errors import InputError, OvalError, PluginError
+from oval_core.errors import InputError, PluginError, user_errors
 
 #: kinds a --with option replaces (the others add to the scene's list)
 SINGLE_KINDS = ("shape", "contact", "boundary", "control")
-
-
-def _user_errors(func):
-    @functools.wraps(func)
-    def wrapper(*args, **kwargs):
-        try:
-            return func(*args, **kwargs)
-        except OvalError as exc:
-            click.echo(f"oval: error: {exc}", err=True)
-            sys.exit(exc.exit_code)
-
-    return wrapper
 
 
 @click.group()
@@ -82,7 +69,7 @@ def apply_with(scene, selections) -> None:
               help="Folder for the output files.")  # fmt: skip
 @click.option("--with", "with_plugins", multiple=True, metavar="KIND.NAME",
               help="Select a plugin (repeatable), e.g. --with contact.linear.")  # fmt: skip
-@_user_errors
+@user_errors
 def run_command(runfile, startfile, out_dir, with_plugins) -> None:
     """Run RUNFILE with STARTFILE (OVAL's legacy pair), or a TOML scene.
 
@@ -123,7 +110,7 @@ def plugins_command() -> None:
 @click.argument("runfile")
 @click.argument("startfile")
 @click.option("-o", "--output", required=True, help="The TOML scene to write.")
-@_user_errors
+@user_errors
 def convert_command(runfile, startfile, output) -> None:
     """Turn a legacy RunFile + StartFile pair into a TOML scene."""
     from oval_core.formats.legacy import scene_from_legacy
@@ -152,7 +139,7 @@ def convert_command(runfile, startfile, output) -> None:
               type=click.Path(file_okay=False),
               help="accuracy: folder for accuracy.csv and work_precision.svg.")  # fmt: skip
 @click.option("--slow", is_flag=True, help="stability: include the slow cases.")
-@_user_errors
+@user_errors
 def bench_command(what, args, steps, repeat, dt_fractions, rates, algoris, duration, out_dir,
                   slow) -> None:  # fmt: skip
     """Measurements and studies.

@@ -12,8 +12,7 @@ from __future__ import annotations
 import statistics
 import time
 
-from oval_core.formats.dfile import read_dfile
-from oval_core.scene import KSHAPE_PLUGINS, RunParameters, Scene, Segment
+from oval_core.api import KSHAPE_PLUGINS, RunParameters, Scene, Segment, read_dfile
 
 
 def benchmark_scene(startfile: str, steps: int, lateral: str = "fixed") -> Scene:
@@ -52,7 +51,7 @@ def throughput(startfile: str, steps: int = 2000, repeat: int = 3, lateral: str 
                out_dir: str = ".") -> dict:  # fmt: skip
     """Median particle-steps/s of ``repeat`` runs of ``steps`` steps (after one
     short warm-up run that compiles or loads the kernels)."""
-    from oval_core.run import Run
+    from oval_core.api import Run
 
     Run(benchmark_scene(startfile, 2, lateral), out_dir=out_dir).run()  # compile / load cache
     rates = []

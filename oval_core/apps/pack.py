@@ -49,7 +49,6 @@ in when a pack starts.
 from __future__ import annotations
 
 import math
-import sys
 import tempfile
 import time
 from collections.abc import Callable
@@ -59,8 +58,18 @@ from pathlib import Path
 import click
 import numpy as np
 
-from oval_core.errors import InputError, OvalError, PluginError, SimulationError
-from oval_core.scene import KSHAPE_PLUGINS, Assembly, RunParameters, Scene, Segment
+from oval_core.api import (
+    KSHAPE_PLUGINS,
+    Assembly,
+    InputError,
+    OvalError,
+    PluginError,
+    RunParameters,
+    Scene,
+    Segment,
+    SimulationError,
+    user_errors,
+)
 
 __all__ = [
     "pack",
@@ -351,7 +360,7 @@ class _Shape:
 
 
 def _load_shape(name: str, aspect: AspectDistribution | None, beta: float | None) -> _Shape:
-    from oval_core.registry import Registry
+    from oval_core.api import Registry
 
     plugin = Registry().load("shape", name)
     kshape = int(getattr(plugin, "kshape", 0))
@@ -453,7 +462,7 @@ def random_sequential_addition(bound_radius, dim, phi, dim_ratio, rng):
     """Place bounding circles (spheres), largest first, at random non-overlapping
     places (periodic minimum image) in a box of the given side proportions
     and bounding solids fraction ``phi``. Returns (sides (dim,), positions (n, 3))."""
-    from oval_core.kernels.placement import first_free
+    from oval_core.api import first_free
 
     radius = np.asarray(bound_radius, dtype=float)
     n = radius.size
@@ -548,7 +557,7 @@ class _Stager:
         label="",
         agitate=False,
     ) -> dict:
-        from oval_core.run import Run
+        from oval_core.api import Run
 
         if self.krotat:
             # rotations prevented (krotat = 1, §8.2.4) in every segment; the
@@ -931,7 +940,7 @@ def measure(
     (trace/dim, compression negative), ``chi1`` (at time 0), and with
     ``settle`` > 0 ``chi1_after`` (after that long at rest, §14.4).
     """
-    from oval_core.run import Run
+    from oval_core.api import Run
 
     dim = assembly.dim
     params = RunParameters(
@@ -1149,7 +1158,7 @@ def _pack_drawn(
         result = wrap(st.assembly)
         # the report is that of the file as written: 17 digits read back bit
         # for bit, so the text is formatted, read again and measured
-        from oval_core.formats.dfile import format_dfile, read_dfile
+        from oval_core.api import format_dfile, read_dfile
 
         path = Path(tmp) / "Dpack"
         path.write_text(format_dfile(result), encoding="ascii")
@@ -1399,7 +1408,7 @@ def series_paths(output: str | Path, count: int) -> list[Path]:
 
 def write_pack(path: str | Path, assembly: Assembly) -> Path:
     """Write a packed assembly as a D-file (manual §9, 1pe25.17: full precision)."""
-    from oval_core.formats.dfile import write_dfile
+    from oval_core.api import write_dfile
 
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -1431,19 +1440,6 @@ def format_report(path, report: dict) -> str:
 
 
 # ------------------------------------------------------------------ command
-def _user_errors(func):
-    """OvalErrors as one line on stderr and their exit code (as :mod:`oval_core.cli`)."""
-    import functools
-
-    @functools.wraps(func)
-    def wrapper(*args, **kwargs):
-        try:
-            return func(*args, **kwargs)
-        except OvalError as exc:
-            click.echo(f"oval: error: {exc}", err=True)
-            sys.exit(exc.exit_code)
-
-    return wrapper
 
 
 @click.command("pack")
@@ -1548,7 +1544,7 @@ def _user_errors(func):
     help="Prevent particle rotations while compacting (krotat=1): looser elongated packs.",
 )
 @click.option("--quiet", is_flag=True, help="No progress lines on stderr.")
-@_user_errors
+@user_errors
 def pack_command(
     shape,
     n,

@@ -29,9 +29,15 @@ from pathlib import Path
 
 import numpy as np
 
-from oval_core.errors import InputError, SimulationError
-from oval_core.hookspecs import hookimpl
-from oval_core.scene import Assembly, RunParameters, Scene, Segment
+from oval_core.api import (
+    Assembly,
+    InputError,
+    RunParameters,
+    Scene,
+    Segment,
+    SimulationError,
+    hookimpl,
+)
 
 # ====================================================================== assemblies
 
@@ -265,7 +271,7 @@ class CaseResult:
 
 def missing_plugins(keys) -> list[str]:
     """Those of ``keys`` (``kind.name``) that are not installed or do not import."""
-    from oval_core.registry import Registry
+    from oval_core.api import Registry
 
     missing = []
     for key in keys:
@@ -299,7 +305,7 @@ def run_case(case: StabilityCase, out_dir: str | Path | None = None) -> CaseResu
     if out_dir is None:  # emergency restart files of refused runs go to a scratch folder
         with tempfile.TemporaryDirectory() as scratch:
             return run_case(case, scratch)
-    from oval_core.run import Run
+    from oval_core.api import Run
 
     missing = missing_plugins(case.requires)
     if missing:
@@ -395,7 +401,7 @@ def _dt_case(fraction, contact="linear", stiffness=1.0):
     """The lattice with dt = ``fraction`` × the advised maximum (masses from rho = 1)."""
 
     def scene():
-        from oval_core.run import Run
+        from oval_core.api import Run
 
         kratio = 0.25 if contact == "hertz_mindlin" else 1.0
         probe = Run(make_scene(_lattice(contact), [compress()], contact=contact, kn=stiffness,
@@ -427,7 +433,7 @@ def _overlapped_scene(contact="linear", stiffness=1.0, fraction=0.0):
     ``fraction`` > 0 sets dt to that fraction of the advised maximum."""
 
     def scene():
-        from oval_core.run import Run
+        from oval_core.api import Run
 
         assembly = disk_lattice(overlap=0.0125, jitter=1.0, seed=3)
         kratio = 0.25 if contact == "hertz_mindlin" else 1.0
@@ -478,7 +484,7 @@ def _elastic_gas_scene(steps, fraction):
     (rmsvel 0.005, overlaps up to ~2 % of the radius) at 9 % area fraction."""
 
     def scene():
-        from oval_core.run import Run
+        from oval_core.api import Run
 
         values = dict(frict=0.0, pcrit=(0.0, 0.0, 0.0))
         probe = Run(make_scene(gas(), [compress(0.0, steps=1)], **values))
@@ -691,14 +697,14 @@ def load_study_scene(first: str, second: str | None = None) -> tuple[str, Scene 
     if second is None and " " in first.strip() and not Path(first).exists():
         first, second = first.split(None, 1)
     if second is None:
-        from oval_core.formats.toml_scene import read_scene_toml
+        from oval_core.api import read_scene_toml
 
         if Path(first).suffix != ".toml":
             raise InputError(f"a SCENE is a built-in name ({', '.join(IMPACT_SCENES)}), a .toml "
                              "scene, or a RunFile and its StartFile", file=first)  # fmt: skip
         scene = read_scene_toml(first)
         return Path(first).stem, scene
-    from oval_core.formats.legacy import scene_from_legacy
+    from oval_core.api import scene_from_legacy
 
     scene = scene_from_legacy(first, second)
     return f"{Path(first).name}+{Path(second).name}", scene
@@ -719,7 +725,7 @@ def _warm(run) -> None:
 
 def _impact(spec: dict, fraction: float, rate: float, out_dir) -> AccuracyPoint:
     """A head-on impact at IMPACT_SPEED × rate; error of the peak overlap."""
-    from oval_core.run import Run
+    from oval_core.api import Run
 
     dim = spec["dim"]
     radius = 0.5
@@ -841,7 +847,7 @@ def _variant(scene: Scene, algori: int, dt: float, rho: float, rate: float,
 
 def _loading_run(label, scene, algori, fraction, rate, dt, rho, scene_dt, duration, axial,
                  lateral, out_dir, kind="reference-based") -> AccuracyPoint:  # fmt: skip
-    from oval_core.run import Run
+    from oval_core.api import Run
 
     point = AccuracyPoint(scene=label, kind=kind, algori=algori, dt_fraction=fraction,
                           rate=rate, dt=dt)  # fmt: skip
@@ -881,7 +887,7 @@ def accuracy_study(first: str, second: str | None = None, fractions=DEFAULT_FRAC
         with tempfile.TemporaryDirectory() as scratch:
             return accuracy_study(first, second, fractions, rates, algoris, duration, slowdown,
                                   refine, scratch, progress)  # fmt: skip
-    from oval_core.run import Run
+    from oval_core.api import Run
 
     label, scene = load_study_scene(first, second)
     points: list[AccuracyPoint] = []

@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from oval_core.errors import InputError
+from oval_core.api import InputError
 
 GFILE_FORMAT = "oval-gfile"
 
@@ -136,7 +136,7 @@ def load_state(path: str | Path) -> State:
     """Read a G-file (HDF5, written by ``writer.gfile``) into a :class:`State`."""
     import h5py
 
-    from oval_core.analysis import Graph, read_snapshot
+    from oval_core.api import Graph, read_snapshot
 
     path = Path(path)
     try:

@@ -15,14 +15,12 @@ start-up); numpy, svgwrite and h5py are imported when a plot is made.
 
 from __future__ import annotations
 
-import functools
-import sys
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import click
 
-from oval_core.errors import InputError, OvalError, PluginError
+from oval_core.api import InputError, OvalError, PluginError, user_errors
 
 # ------------------------------------------------------------------ Table 7
 #: ktype → file-name stem: Table 7, and types 19–21 (§18's menu, defined in docs/plots.md)
@@ -181,7 +179,7 @@ def read_config(path: str | Path) -> ConfigFile:
     line. A file of 24 lines (before 0.4, without ``sclwid``) is accepted.
     Errors name the file, the line and the field.
     """
-    from oval_core.formats.runfile import fortran_int, fortran_real
+    from oval_core.api import fortran_int, fortran_real
 
     path = Path(path)
     where = str(path)
@@ -498,7 +496,7 @@ class PlotContext:
 # ------------------------------------------------------------------ making a plot
 def resolve_type(text: str):
     """The plot plugin for a stem or a ktype number (imports that one only)."""
-    from oval_core.registry import Registry
+    from oval_core.api import Registry
 
     registry = Registry()
     key = str(text).strip()
@@ -613,7 +611,7 @@ def make_plot(type_name: str, gfiles, opts: PlotOptions, prefix: str | None = No
 
 def header_texts(ctx: PlotContext) -> tuple[str, str, str, str]:
     """Left and right header, left and right footer (§19.1)."""
-    import oval_core
+    from oval_core.api import __version__
     from oval_core.plotting import svg as ps
 
     plugin, opts = ctx.plugin, ctx.opts
@@ -630,7 +628,7 @@ def header_texts(ctx: PlotContext) -> tuple[str, str, str, str]:
             right += f" to {values[1]:.6f}"
     files = ", ".join(s.name for s in ctx.states)
     run_version = ctx.ref.attrs.get("oval_version", "?")
-    versions = f"oval {run_version} (run), {oval_core.__version__} (plot)"
+    versions = f"oval {run_version} (run), {__version__} (plot)"
     return left, right, f"G-files: {files}", f"{ps.today()}   {versions}"
 
 
@@ -659,18 +657,6 @@ def convert_svg(svg: str, out: Path, fmt: str) -> None:
 
 
 # ------------------------------------------------------------------ command line
-def _user_errors(func):
-    """Errors a user can act on: one line on stderr, exit status 2 (as oval_core.cli)."""
-
-    @functools.wraps(func)
-    def wrapper(*args, **kwargs):
-        try:
-            return func(*args, **kwargs)
-        except OvalError as exc:
-            click.echo(f"oval: error: {exc}", err=True)
-            sys.exit(exc.exit_code)
-
-    return wrapper
 
 
 def _choice(table: dict, option: str, value):
@@ -875,7 +861,7 @@ def _types_epilog() -> str:
     default=None,
     help="> 1: longer arrows, thicker lines, paler colours (§16.17).",
 )
-@_user_errors
+@user_errors
 def plot_command(gfiles, type_name, prefix, fmt, config_path, idef, inorm, ifiltr, beta, phi,
                  ialin, ielast, sign, motion, threshold, ilabel, paper, mwidth, mheight, iheadr,
                  iscal1, iscal2, sclwid, icircl, iarrow, ifont, jfont, istran, ncopy, subset,
