@@ -10,7 +10,7 @@ A time step is a fixed sequence of stages (:mod:`oval_core.kernels.step`):
    ``boundary_interactions`` (walls, membranes, platens; nothing for
    periodic sides);
 3. **body forces** — a body-force plugin's ``body_forces`` (gravity), or
-   nothing when the scene selects none;
+   nothing at all when the scene selects none;
 4. **control** — the control plugin's ``cell_rate`` (Ḟ from the rates and
    the stress targets);
 5. **integration** — translation in the core, rotation by the integrator
@@ -58,8 +58,10 @@ Boundary — ``branch_vector(pos, i, j, kx, ky, kz, hcell)`` and
     it returns the number of boundary contacts.
 
 Body force — ``body_forces(particles, cell, fparams, dt)``
-    Adds forces to ``particles.force``; returns the power they deliver at
-    the present velocities (for the energy balance).
+    Writes each particle's body force into ``particles.body`` (n, 3). The
+    core adds it to the contact forces and books its work at the mid-step
+    velocities (for the energy balance and the runaway-energy guard). A
+    scene without a body-force plugin skips the stage at compile time.
 
 Control — ``cell_rate(stress, stiff, F, Fdot, ctrl_mask, ctrl_rate, target,
 cparams, dt, dim)``

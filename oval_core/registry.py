@@ -41,7 +41,7 @@ from oval_core.errors import PluginError
 
 GROUP = "oval"
 #: drop-in files that could not be read as plugins: path → message (filled by listing)
-KINDS = ("shape", "contact", "boundary", "control", "writer", "plot")
+KINDS = ("shape", "contact", "boundary", "control", "body", "writer", "plot")
 PROJECT_PLUGINS_D = Path(__file__).resolve().parent.parent / "plugins.d"
 BROKEN: dict[str, str] = {}
 

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from oval_core import hookspecs  # noqa: F401  (documents where the hooks live)
-from oval_core.compose import compose
+from oval_core.compose import KernelPlan, compose
 from oval_core.errors import InputError, PluginError, SimulationError
 from oval_core.kernels import neighbours
 from oval_core.kernels.rotation import damping_coefficients
@@ -31,6 +31,7 @@ from oval_core.kernels.slots import (  # the one table of kernel slots
     A_DSTEPS,
     A_KIN,
     A_LOOPS,
+    A_NBOUNDARY,
     A_NCONTACT,
     A_NSLIDE,
     A_OVERLAP,
@@ -43,16 +44,14 @@ from oval_core.kernels.slots import (  # the one table of kernel slots
     A_VISCB,
     A_VISCC,
     A_WORK,
+    A_WORK_BODY,
     F_CHIMAX,
     F_DT,
     F_E0,
     F_FINALV,
-    F_GAIN,
     F_GOAL_START,
-    F_IGAIN,
     F_MAXMOVE,
     F_MAXOVERLAP,
-    F_MAXRATE,
     F_RMEAN,
     F_RMIN,
     F_SIZE,
@@ -72,6 +71,7 @@ from oval_core.kernels.slots import (  # the one table of kernel slots
     I_SIZE,
     I_STIFF,
 )
+from oval_core.kernels.state import Cell, Contacts, Control, KernelState, Particles
 from oval_core.registry import Registry
 from oval_core.scene import COMPONENTS, Scene
 
@@ -99,6 +99,7 @@ class Run:
         self.contact = self._load("contact", plugins.get("contact", "linear"))
         self.boundary = self._load("boundary", plugins.get("boundary", "periodic"))
         self.control = self._load("control", plugins.get("control", "servo"))
+        self.body = self._load("body", plugins["body"]) if plugins.get("body") else None
         writers = list(plugins.get("writers", ["afile", "bfile", "screen"]))
         # as in OVAL, imicro asks for F-files and iplot for G-files (§8.2.9, §8.2.13)
         if any(segment.imicro for segment in scene.segments) and "ffiles" not in writers:
@@ -121,6 +122,8 @@ class Run:
         self.dim = self.shape.dim
         self.boundary.check(self)
         self.control.check(self)
+        if self.body is not None:
+            self.body.check(self)
         self.n = assembly.n
         self._build_state()
         self._settle_time_step()
@@ -174,6 +177,7 @@ class Run:
             self.orient[:, 2] = np.sin(self.orient[:, 0])
         self.force = np.zeros((n, 3))
         self.torque = np.zeros((n, 3))
+        self.body_force = np.zeros((n, 3))  # written by a body-force plugin
         self.params_block = np.ascontiguousarray(data.params, dtype=np.float64)
         self.bound_r = np.ascontiguousarray(data.bound_radius, dtype=np.float64)
         self.radius = np.ascontiguousarray(data.mean_radius, dtype=np.float64)
@@ -191,6 +195,7 @@ class Run:
         self.ctrl_mask = np.zeros(6, dtype=np.int64)
         self.ctrl_rate = np.zeros(6)
         self.target = np.zeros(12)  # 6 stress targets, then the servo's 6 integral terms
+        self.cparams = np.zeros(1)  # the control plugin's, set at each segment start
         self.fpar = np.zeros(F_SIZE)
         self.ipar = np.zeros(I_SIZE, dtype=np.int64)
         self.acc = np.zeros(A_SIZE)
@@ -305,8 +310,23 @@ class Run:
         )
 
     def _compose(self) -> None:
-        self.kernel = compose(
-            self.shape.kernel_module, self.contact.kernel_module, self.shape.rotation, self.dim
+        """The scene's kernel: one stage per selected plugin (oval_core.compose)."""
+        body = self.body.kernel_module if self.body is not None else None
+        plan = KernelPlan(
+            shape=self.shape.kernel_module,
+            contact=self.contact.kernel_module,
+            boundary=self.boundary.kernel_module,
+            control=self.control.kernel_module,
+            rotation=self.shape.rotation,
+            dim=self.dim,
+            body=body,
+        )
+        self.kernel = compose(plan)
+        self.bparams = np.ascontiguousarray(self.boundary.parameters(self), dtype=np.float64)
+        self.fparams = (
+            np.ascontiguousarray(self.body.parameters(self), dtype=np.float64)
+            if self.body is not None
+            else np.zeros(1)
         )
 
     def _assign_random_velocities(self) -> None:
@@ -404,19 +424,31 @@ class Run:
         self.acc[A_DRIFT] = 0.0
         self.nupd += 1
 
-    def _args(self):
-        return (
+    def kernel_state(self, hist=None, acc=None) -> KernelState:
+        """The state the kernel works on (the one place that lists its arrays);
+        ``hist``/``acc`` replace the run's own, for an evaluation on copies."""
+        particles = Particles(
             self.pos, self.vel, self.omega, self.orient, self.force, self.torque, self.mass,
-            self.inertia, self.coef, self.radius, self.params_block,
-            self.start, self.nb_j, self.nb_k, self.hist, self.cfn, self.cft, self.cnorm,
-            self.carm, self.cflag,
-            self.H0, self.F, self.Fdot, self.F_build, self.stress, self.stiff,
-            self.ctrl_mask, self.ctrl_rate, self.target, self.mparams, self.fpar, self.ipar,
-            self.acc,
+            self.inertia, self.coef, self.radius, self.params_block, self.body_force,
+        )  # fmt: skip
+        contacts = Contacts(
+            self.start, self.nb_j, self.nb_k, self.hist if hist is None else hist, self.cfn,
+            self.cft, self.cnorm, self.carm, self.cflag,
+        )  # fmt: skip
+        cell = Cell(self.H0, self.F, self.Fdot, self.F_build, self.stress, self.stiff)
+        control = Control(self.ctrl_mask, self.ctrl_rate, self.target, self.cparams)
+        return KernelState(
+            particles, contacts, cell, control, self.mparams, self.bparams, self.fparams,
+            self.fpar, self.ipar, self.acc if acc is None else acc,
         )  # fmt: skip
 
+    def advance(self, steps: int) -> tuple[int, int]:
+        """Run up to ``steps`` deformation steps in the kernel, without outputs
+        or neighbour rebuilds; returns the kernel's (status, steps done)."""
+        return self.kernel.run_steps(self.kernel_state(), steps, float(self.bound_r.max()))
+
     def _evaluate(self) -> None:
-        status = self.kernel.evaluate(*self._args())
+        status = self.kernel.evaluate(self.kernel_state())
         if status == self.kernel.OVERLAP:
             i, j = self.contact_pairs()
             e = int(self.ipar[I_BAD])
@@ -453,6 +485,16 @@ class Run:
     def mean_overlap(self) -> float:
         """Mean overlap of the contacts at the last contact evaluation."""
         return float(self.acc[A_OVERLAP])
+
+    @property
+    def n_boundary_contacts(self) -> int:
+        """Contacts with the boundaries (walls, membranes, platens) at the last step."""
+        return int(self.acc[A_NBOUNDARY])
+
+    @property
+    def body_work(self) -> float:
+        """Work done by the body forces since the start of the run."""
+        return float(self.acc[A_WORK_BODY])
 
     @property
     def sliding_dissipation(self) -> float:
@@ -593,13 +635,9 @@ class Run:
         boundary work of the last deformation with the stress after it. The
         record is then one consistent state: F, positions, stress, energies.
         """
-        args = list(self._args())
-        hist = self.hist.copy()
         flags = self.cflag.copy()
         acc = self.acc.copy()
-        args[14] = hist  # position of hist in _args()
-        args[-1] = acc
-        status = self.kernel.evaluate(*args)
+        status = self.kernel.evaluate(self.kernel_state(hist=self.hist.copy(), acc=acc))
         self._check(status)
         # contacts that opened at the present positions lose their history, as
         # the next cycle would do
@@ -684,9 +722,9 @@ class Run:
             self.segment_steps = None
         self.ipar[I_KROTAT] = segment.krotat
         self.fpar[F_E0] = (self.pnrgy0 + self.knrgy0) * self.V0
-        gains = self.control.servo_parameters(self)
-        self.fpar[F_GAIN], self.fpar[F_MAXRATE], self.fpar[F_IGAIN] = gains
-        self.ipar[I_STIFF] = 1 if self.ctrl_mask.any() else 0
+        self.cparams = np.ascontiguousarray(self.control.parameters(self), dtype=np.float64)
+        held = self.ctrl_mask.any() and self.control.needs_stiffness
+        self.ipar[I_STIFF] = 1 if held else 0
         return igoal
 
     def _check(self, status: int) -> None:
@@ -853,7 +891,7 @@ class Run:
             batch = ipts - since_output
             if per_step:
                 batch = 1
-            status, done = kernel.run_steps(*self._args(), batch, rbound_max)
+            status, done = kernel.run_steps(self.kernel_state(), batch, rbound_max)
             self.step_count += done
             if self._interrupted:
                 raise KeyboardInterrupt

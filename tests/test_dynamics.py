@@ -35,7 +35,7 @@ def test_linear_normal_impact_duration_and_restitution():
     steps = 0
     was = False
     while steps < 20000:
-        status, done = kernel.run_steps(*run._args(), 1, float(run.bound_r.max()))
+        status, done = run.advance(1)
         if status == kernel.REBUILD:
             run._rebuild()
             continue
@@ -95,7 +95,7 @@ def test_oblique_impact_slides_with_coulomb_limit():
     ratios = []
     slid = False
     for _ in range(3000):
-        status, _done = run.kernel.run_steps(*run._args(), 1, float(run.bound_r.max()))
+        status, _done = run.advance(1)
         if status == run.kernel.REBUILD:
             run._rebuild()
             continue

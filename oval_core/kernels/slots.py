@@ -16,8 +16,7 @@ whole): append new slots, never renumber.
 F_DT = 0  # time step
 F_SKIN = 1  # neighbour-list skin (sep × smallest radius)
 F_V0 = 4  # initial cell volume (area in 2D)
-F_GAIN = 5  # servo: fraction of the stress error corrected per deformation step
-F_MAXRATE = 6  # servo: largest |ΔF| per deformation step
+# 5, 6: unused (the servo's gains are its own parameters, control.servo)
 F_FINALV = 7  # the segment's goal value (finalv)
 F_GOAL_START = 8  # value of the monitored quantity at the segment start
 F_MAXOVERLAP = 9  # fraction of the smaller radius beyond which the run stops
@@ -25,7 +24,7 @@ F_MAXMOVE = 10  # largest move in one step, as a fraction of the smallest radius
 F_RMIN = 11  # smallest particle radius
 F_RMEAN = 12  # mean particle radius (chi2's moment arm)
 F_CHIMAX = 13  # algori=2 near-equilibrium threshold on 0.5 (chi1 + chi2)
-F_IGAIN = 14  # servo: integral gain (fraction of the relative error added per step)
+# 14: unused (was the servo's integral gain)
 F_E0 = 15  # energy at the start (stored + kinetic), for the runaway-energy guard
 F_SIZE = 16
 
@@ -66,4 +65,6 @@ A_CYCLES = 16  # all time steps (cycles) ever done
 A_OVERLAP = 17  # mean overlap of the contacts (last step)
 A_DRIFT = 18  # bound on any particle's move since the last neighbour build
 A_PENDING = 19  # 19..27: V·L·dt of the last deformation, awaiting the stress after it
+A_WORK_BODY = 28  # work of the body forces (gravity)
+A_NBOUNDARY = 29  # boundary contacts (walls, membranes, platens; last step)
 A_SIZE = 32

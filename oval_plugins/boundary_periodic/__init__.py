@@ -7,15 +7,15 @@ scene asks for nothing else: other boundary types are separate plugins
 chosen by ``iflexc`` (per segment) and ``nplatn``.
 """
 
-from oval_core.errors import InputError, PluginError
+from oval_core.api import BoundaryPlugin, InputError, PluginError
 
 IFLEXC_PLUGINS = {1: "tight_fitting", 2: "tight_fitting", 3: "tight_fitting",
                   4: "tight_fitting", 5: "tight_fitting", 9: "rigid_flat"}  # fmt: skip
 
 
-class Periodic:
-    kind = "boundary"
+class Periodic(BoundaryPlugin):
     name = "periodic"
+    kernel_module = "oval_plugins.boundary_periodic.kernels"
 
     def check(self, run) -> None:
         scene = run.scene

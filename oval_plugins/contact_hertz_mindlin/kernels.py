@@ -34,6 +34,7 @@ import math
 import numpy as np
 from numba import njit
 
+from oval_core.kernels.damping import normal_damping, tangential_damping
 from oval_core.kernels.tangential import turn_into_plane
 
 #: number of parallel spring–slider elements of the Iwan model
@@ -86,16 +87,7 @@ def contact_force(
     kn = 2.0 * estar * radius  # dfn/dδ
     energy = 0.4 * fn_elastic * overlap  # (8/15) E* √R* δ^{5/2}
     # contact damping, a fraction of the critical 2·sqrt(m* kn(δ)) (§8.1.22)
-    meff = 0.0
-    fvn = 0.0
-    fn = fn_elastic
-    if damping > 0.0:
-        meff = mass_i * mass_j / (mass_i + mass_j)
-        fvn = -damping * 2.0 * math.sqrt(meff * kn) * vn
-        fn = fn_elastic + fvn
-        if fn < 0.0:  # no tension
-            fvn = -fn_elastic
-            fn = 0.0
+    fn, fvn, meff = normal_damping(damping, mass_i, mass_j, kn, fn_elastic, vn)
     if mu <= 0.0:
         # frict = 0 turns friction off: no tangential force at all (§8.1.16)
         reset_history(hist, e)
@@ -180,12 +172,8 @@ def contact_force(
         # gross sliding: |T| = μ fn, contact damping is off (§8.1.22)
         return fn_elastic, tx, ty, tz, 1, energy, dslide, 0.0, kn, kt, 0.0
     if damping > 0.0:
-        eta_t = damping * 2.0 * math.sqrt(meff * kt)
-        fvx = -eta_t * vtx
-        fvy = -eta_t * vty
-        fvz = -eta_t * vtz
-        vt2 = vtx * vtx + vty * vty + vtz * vtz
-        dvisc = (-fvn * vn + eta_t * vt2) * dt  # eq. (14)
-        fvisc = math.sqrt(fvn * fvn + fvx * fvx + fvy * fvy + fvz * fvz)
+        fvx, fvy, fvz, dvisc, fvisc = tangential_damping(
+            damping, meff, kt, fvn, vn, vtx, vty, vtz, dt
+        )
         return fn, tx + fvx, ty + fvy, tz + fvz, 0, energy, dslide, dvisc, kn, kt, fvisc
     return fn, tx, ty, tz, 0, energy, dslide, 0.0, kn, kt, 0.0

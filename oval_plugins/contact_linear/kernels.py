@@ -12,6 +12,7 @@ import math
 
 from numba import njit
 
+from oval_core.kernels.damping import normal_damping, tangential_damping
 from oval_core.kernels.tangential import turn_into_plane
 
 
@@ -31,18 +32,7 @@ def contact_force(
     mu = mparams[2]
     damping = mparams[3]
     fn_elastic = kn * overlap
-    # contact damping, a fraction of the critical 2·sqrt(m k) (§8.1.22)
-    meff = 0.0
-    fvn = 0.0
-    fn = fn_elastic
-    if damping > 0.0:
-        meff = mass_i * mass_j / (mass_i + mass_j)
-        eta_n = damping * 2.0 * math.sqrt(meff * kn)
-        fvn = -eta_n * vn
-        fn = fn_elastic + fvn
-        if fn < 0.0:  # no tension
-            fvn = -fn_elastic
-            fn = 0.0
+    fn, fvn, meff = normal_damping(damping, mass_i, mass_j, kn, fn_elastic, vn)
     if mu <= 0.0:
         # frict = 0 turns friction off: no tangential force at all (§8.1.16)
         hist[e, 0] = 0.0
@@ -83,12 +73,8 @@ def contact_force(
     hist[e, 2] = tz
     energy = 0.5 * fn_elastic * overlap + 0.5 * magnitude2 * mparams[4]
     if damping > 0.0:
-        eta_t = damping * 2.0 * math.sqrt(meff * kt)
-        fvx = -eta_t * vtx
-        fvy = -eta_t * vty
-        fvz = -eta_t * vtz
-        vt2 = vtx * vtx + vty * vty + vtz * vtz
-        dvisc = (-fvn * vn + eta_t * vt2) * dt  # eq. (14)
-        fvisc = math.sqrt(fvn * fvn + fvx * fvx + fvy * fvy + fvz * fvz)
+        fvx, fvy, fvz, dvisc, fvisc = tangential_damping(
+            damping, meff, kt, fvn, vn, vtx, vty, vtz, dt
+        )
         return fn, tx + fvx, ty + fvy, tz + fvz, 0, energy, 0.0, dvisc, kn, kt, fvisc
     return fn, tx, ty, tz, 0, energy, 0.0, 0.0, kn, kt, 0.0

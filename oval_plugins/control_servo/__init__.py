@@ -20,23 +20,23 @@ Parameters (TOML ``[plugin_params."control.servo"]``): ``gain`` (default
 gain) and ``max_rate`` (largest |ΔF| per deformation step, default 1e-4).
 """
 
+import numpy as np
 
-class ServoControl:
-    kind = "control"
+from oval_core.api import ControlPlugin
+
+
+class ServoControl(ControlPlugin):
     name = "servo"
+    kernel_module = "oval_plugins.control_servo.kernels"
+    needs_stiffness = True
 
-    def check(self, run) -> None:
-        pass
-
-    def check_stress_control(self, run, segment) -> None:
-        pass
-
-    def servo_parameters(self, run) -> tuple[float, float, float]:
+    def parameters(self, run) -> np.ndarray:
+        """(gain, max_rate, integral_gain), the order of the kernel's P_* slots."""
         extra = run.scene.plugin_params.get("control.servo", {})
         default_gain = 0.5 if run.params.algori == 2 else 0.05
         gain = float(extra.get("gain", default_gain))
         integral = float(extra.get("integral_gain", 0.1 * gain))
-        return gain, float(extra.get("max_rate", 1e-4)), integral
+        return np.array([gain, float(extra.get("max_rate", 1e-4)), integral])
 
 
 plugin = ServoControl()

@@ -5,12 +5,12 @@ A scene that asks for a stress-rate digit with this plugin is refused —
 select ``control.servo`` for mixed control.
 """
 
-from oval_core.errors import InputError
+from oval_core.api import ControlPlugin, InputError
 
 
-class StrainControl:
-    kind = "control"
+class StrainControl(ControlPlugin):
     name = "strain"
+    kernel_module = "oval_plugins.control_strain.kernels"
 
     def check(self, run) -> None:
         for segment in run.scene.segments:
@@ -25,9 +25,6 @@ class StrainControl:
 
     def check_stress_control(self, run, segment) -> None:  # pragma: no cover - refused above
         raise InputError("control.strain cannot hold a stress", field="icontr")
-
-    def servo_parameters(self, run) -> tuple[float, float, float]:
-        return 0.0, 0.0, 0.0
 
 
 plugin = StrainControl()
