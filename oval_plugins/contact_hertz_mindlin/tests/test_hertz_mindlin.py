@@ -83,7 +83,7 @@ def step_through(run, steps, each=None):
     run.hold_for(10**9)
     done = 0
     while done < steps:
-        status, n = run.kernel.run_steps(*run._args(), 1, float(run.bound_r.max()))
+        status, n = run.advance(1)
         if status == run.kernel.REBUILD:
             run._rebuild()
             continue
