@@ -80,9 +80,11 @@ def polygon_area_and_polar(points: np.ndarray) -> tuple[float, float]:
     return float(area), float(polar)
 
 
-def inradius(points: np.ndarray, count: int = 360) -> float:
+def inradius(points: np.ndarray, count: int = 180) -> float:
     """The smallest support value over ``count`` directions: the size below
-    which a body of this outline is no thinner (its inradius, when centred)."""
+    which a body of this outline is no thinner (its inradius, when centred);
+    from at most 2000 of the points (a size to scale tolerances by)."""
+    points = points[:: max(1, len(points) // 2000)]
     dim = points.shape[1]
     if dim == 2:
         angles = np.linspace(0.0, 2.0 * math.pi, count, endpoint=False)

@@ -255,7 +255,7 @@ def compare_with_reference(spec: ShapeSpec, pose: Pose, index: int = 0) -> int:
     result = pose.contact(spec.plugin)
     touching, overlap = bool(result[0]), float(result[1])
     n = np.array(result[2:5])
-    where = f"pose {index} (b = {np.array2string(b[:dim], precision=6)})"
+    where = f"pose {index}"
     tol = spec.overlap_tolerance() * scale
     grazing = 1e-9 * scale if dim == 2 else tol
     if depth < -grazing:

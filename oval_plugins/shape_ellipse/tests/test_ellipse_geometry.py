@@ -8,18 +8,9 @@ import numpy as np
 import pytest
 from ellipse_helpers import ellipses, outline, scene
 
-from oval_core.errors import InputError
-from oval_core.run import Run
+from oval_core.api import InputError, Run
+from oval_core.testing.outline import polygon_area_and_polar
 from oval_plugins.shape_ellipse import Ellipse
-
-
-def _polygon(points):
-    x, y = points[:, 0], points[:, 1]
-    xn, yn = np.roll(x, -1), np.roll(y, -1)
-    cross = x * yn - xn * y
-    area = 0.5 * cross.sum()
-    polar = (cross * (x * x + x * xn + xn * xn + y * y + y * yn + yn * yn)).sum() / 12.0
-    return area, polar
 
 
 @pytest.mark.parametrize("ratio", [0.2, 0.5, 0.8, 1.0])
@@ -28,8 +19,8 @@ def test_area_and_polar_moment_against_numerical_integration(ratio):
     Richardson-extrapolated."""
     a = 0.8
     data = Ellipse().build(ellipses([a], [ratio], [[0, 0]], [25.0]))
-    coarse = _polygon(outline(a, ratio * a, 0.3, 20000))
-    fine = _polygon(outline(a, ratio * a, 0.3, 40000))
+    coarse = polygon_area_and_polar(outline(a, ratio * a, 0.3, 20000))
+    fine = polygon_area_and_polar(outline(a, ratio * a, 0.3, 40000))
     area = (4 * fine[0] - coarse[0]) / 3
     polar = (4 * fine[1] - coarse[1]) / 3
     assert data.volume[0] == pytest.approx(area, rel=1e-12)

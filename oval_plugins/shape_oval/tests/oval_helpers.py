@@ -1,7 +1,8 @@
 """Helpers of the oval tests: OVAL's sample files, scenes built in memory,
 and the independent reference for the contact geometry: dense sampling of
-the outline and the penetration depth of two point-sampled convex outlines
-by the separating-axis theorem (none of the kernel's arc logic is used)."""
+the outline (none of the kernel's arc logic is used), handed to the
+conformance kit (:mod:`oval_core.testing`), whose separating-axis
+penetration depth of two sampled outlines is the reference."""
 
 from __future__ import annotations
 
@@ -11,8 +12,9 @@ from pathlib import Path
 
 import numpy as np
 
-from oval_core.scene import Assembly, RunParameters, Scene, Segment
-from oval_plugins.shape_oval import Oval, arc_geometry
+from oval_core.api import Assembly, RunParameters, Scene, Segment
+from oval_core.testing import ShapeSpec, assembly
+from oval_plugins.shape_oval import Oval, arc_geometry, plugin, ratio_bounds
 
 REPO = Path(__file__).resolve().parents[3]
 
@@ -110,84 +112,26 @@ def boundary(a: float, ratio: float, beta: float, theta: float, count: int = 200
     return np.ascontiguousarray(world), error
 
 
-def support(points: np.ndarray, n: np.ndarray) -> float:
-    """max over ``points`` of p·n, refined by the parabola through the best
-    sample and its two neighbours along the outline (sub-sample accuracy: the
-    raw maximum is low by up to r Δ²/8, the refined one by O(Δ³))."""
-    values = points @ n
-    k = int(np.argmax(values))
-    size = values.size
-    left, mid, right = values[k - 1], values[k], values[(k + 1) % size]
-    bend = 2.0 * mid - left - right
-    if bend <= 0.0:
-        return float(mid)
-    return float(mid + (right - left) ** 2 / (8.0 * bend))
+BETAS = [1.0, 10.0, 30.0, 45.0, 60.0, 80.0, 89.0, 90.0]
 
 
-def _window(points: np.ndarray, first: int, last: int, margin: int = 2) -> np.ndarray:
-    """The points from index ``first`` to ``last`` counter-clockwise (cyclic),
-    with ``margin`` more at each end."""
-    size = len(points)
-    count = (last - first) % size + 1 + 2 * margin
-    if count >= size:
-        return points
-    return np.take(points, np.arange(first - margin, first - margin + count), axis=0, mode="wrap")
+def sample(rng) -> Assembly:
+    """Two ovals for the kit: β from BETAS, half-widths 0.5–1.5, ratios across
+    eq. (2) (within 2 % of its bounds, 0.2–5), one in ten pairs with a ratio-1 oval."""
+    beta = float(rng.choice(BETAS))
+    lower, upper = ratio_bounds(beta)
+    lower, upper = max(lower * 1.02, 0.2), min(upper * 0.98, 5.0)
+    ratios = rng.uniform(lower, upper, 2)
+    if rng.random() < 0.1 and beta < 90.0:
+        ratios[1] = 1.0
+    half = rng.uniform(0.5, 1.5, 2)
+    return assembly(plugin, np.column_stack([half, ratios]), np.zeros((2, 1)), beta)
 
 
-def penetration(p: np.ndarray, q: np.ndarray, b, coarse: int = 180, sub: int = 80):
-    """Penetration depth of outline ``p`` (about the origin) and outline ``q``
-    (about ``b``), both counter-clockwise: the minimum over directions n of
-    max p·n + max (−q)·n − b·n (separating-axis theorem; negative = the gap),
-    and the angle of the minimising n.
+def outline(body: Assembly, k: int) -> np.ndarray:
+    """Particle k's outline in its body frame (θ = 0), for the kit."""
+    a, ratio = body.shape_params[k]
+    return boundary(float(a), float(ratio), float(body.beta), 0.0)[0]
 
-    A coarse search over ``coarse`` directions on every ``sub``-th point,
-    then golden-section refinement (on all points, with the sub-sample
-    support of :func:`support`) around the three best coarse minima.
-    """
-    b = np.asarray(b, dtype=float)
-    angles = np.linspace(0.0, 2.0 * math.pi, coarse, endpoint=False)
-    dirs = np.column_stack([np.cos(angles), np.sin(angles)])
-    ps, qs = p[::sub], q[::sub]
-    support_p = (np.outer(ps[:, 0], dirs[:, 0]) + np.outer(ps[:, 1], dirs[:, 1])).max(axis=0)
-    support_q = (np.outer(-qs[:, 0], dirs[:, 0]) - np.outer(qs[:, 1], dirs[:, 1])).max(axis=0)
-    values = support_p + support_q - dirs @ b
-    left = np.roll(values, 1)
-    right = np.roll(values, -1)
-    minima = np.flatnonzero((values <= left) & (values <= right))
-    minima = minima[np.argsort(values[minima])][:3]
-    best = (math.inf, 0.0)
-    width = 2.0 * math.pi / coarse
-    golden = (math.sqrt(5.0) - 1.0) / 2.0
-    negative_q = -q
-    for k in minima[:2]:
-        lo, hi = angles[k] - 1.5 * width, angles[k] + 1.5 * width
-        # the support points of the bracket's directions lie between those of
-        # its ends (counter-clockwise): keep those, two more on each side
-        n_lo = np.array([math.cos(lo), math.sin(lo)])
-        n_hi = np.array([math.cos(hi), math.sin(hi)])
-        pw = _window(p, int(np.argmax(p @ n_lo)), int(np.argmax(p @ n_hi)))
-        qw = _window(
-            negative_q, int(np.argmax(negative_q @ n_lo)), int(np.argmax(negative_q @ n_hi))
-        )
 
-        def g(angle, pw=pw, qw=qw):
-            n = np.array([math.cos(angle), math.sin(angle)])
-            return support(pw, n) + support(qw, n) - float(b @ n)
-
-        x1 = hi - golden * (hi - lo)
-        x2 = lo + golden * (hi - lo)
-        f1, f2 = g(x1), g(x2)
-        while hi - lo > 1e-10:
-            if f1 < f2:
-                hi, x2, f2 = x2, x1, f1
-                x1 = hi - golden * (hi - lo)
-                f1 = g(x1)
-            else:
-                lo, x1, f1 = x1, x2, f2
-                x2 = lo + golden * (hi - lo)
-                f2 = g(x2)
-        x = 0.5 * (lo + hi)
-        value = g(x)
-        if value < best[0]:
-            best = (value, x)
-    return best
+SPEC = ShapeSpec(plugin, sample=sample, outline=outline)

@@ -9,9 +9,8 @@ import numpy as np
 import pytest
 from oval_helpers import boundary, ovals, reference_startfile, scene
 
-from oval_core.errors import InputError
-from oval_core.formats.dfile import read_dfile
-from oval_core.run import Run
+from oval_core.api import InputError, Run, read_dfile
+from oval_core.testing.outline import polygon_area_and_polar
 from oval_plugins.shape_oval import Oval, arc_geometry, area_and_polar_moment, ratio_bounds
 
 CASES = [(30.0, 0.7), (30.0, 1.5), (10.0, 0.3), (45.0, 1.0), (60.0, 2.5), (80.0, 0.9),
@@ -64,15 +63,6 @@ def test_beta_90_is_a_stadium():
     assert area[0] == pytest.approx(math.pi * 0.25 + 1.0 * 2.0, rel=1e-14)
 
 
-def _polygon(points):
-    x, y = points[:, 0], points[:, 1]
-    xn, yn = np.roll(x, -1), np.roll(y, -1)
-    cross = x * yn - xn * y
-    area = 0.5 * cross.sum()
-    polar = (cross * (x * x + x * xn + xn * xn + y * y + y * yn + yn * yn)).sum() / 12.0
-    return area, polar
-
-
 def _outline(a, ratio, beta, per_arc):
     """Vertices uniform in angle on each arc, ``per_arc`` per arc (flat sides: their ends)."""
     geo = geometry(a, ratio, beta)
@@ -95,8 +85,8 @@ def test_area_and_polar_moment_against_numerical_integration(beta, ratio):
     """Polygons of N and 2N vertices per arc, Richardson-extrapolated (error ∝ N⁻²)."""
     a = 0.7
     area, polar = area_and_polar_moment([a], [ratio], beta)
-    coarse = _polygon(_outline(a, ratio, beta, 20000))
-    fine = _polygon(_outline(a, ratio, beta, 40000))
+    coarse = polygon_area_and_polar(_outline(a, ratio, beta, 20000))
+    fine = polygon_area_and_polar(_outline(a, ratio, beta, 40000))
     area_ref = (4 * fine[0] - coarse[0]) / 3
     polar_ref = (4 * fine[1] - coarse[1]) / 3
     assert area[0] == pytest.approx(area_ref, rel=1e-12)
