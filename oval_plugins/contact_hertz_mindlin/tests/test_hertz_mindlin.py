@@ -15,9 +15,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from oval_core.errors import InputError
-from oval_core.run import Run
-from oval_core.scene import Assembly, RunParameters, Scene, Segment
+from oval_core.api import Assembly, InputError, Run, RunParameters, Scene, Segment
+from oval_core.testing import ContactSpec, parametrize_with_checks
 from oval_plugins.contact_hertz_mindlin import moduli, plugin
 from oval_plugins.contact_hertz_mindlin.kernels import contact_force
 
@@ -26,6 +25,14 @@ G, NU = 1.0e3, 0.25
 ESTAR, GSTAR = moduli(G, NU)
 #: ∫₀¹ dx / sqrt(1 − x^{5/2}): the Hertz impact lasts 2·this·δ_max / v
 HERTZ_INTEGRAL = 0.4 * math.gamma(0.4) * math.gamma(0.5) / math.gamma(0.9)
+
+
+# ------------------------------------------------------------ conformance
+@parametrize_with_checks([ContactSpec(plugin, extra={"G": G, "nu": NU})])
+def test_conformance(spec, check):
+    """The kit's contact checks: energy with and without damping, the Coulomb
+    limit (with a turning slip), history reset, continuity, stiffness, time step."""
+    check(spec)
 
 
 # ------------------------------------------------------------------ helpers

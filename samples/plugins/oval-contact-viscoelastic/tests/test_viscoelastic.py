@@ -1,6 +1,6 @@
-"""contact.linear_viscoelastic on its own: the kernel against its formulas,
-the parameters, the advised time step, and (when the distribution is
-installed, so oval finds its entry point) a head-on impact."""
+"""contact.linear_viscoelastic on its own: oval's conformance kit, the kernel
+against its formulas, the parameters, the advised time step, and (when the
+distribution is installed, so oval finds its entry point) a head-on impact."""
 
 from __future__ import annotations
 
@@ -8,8 +8,8 @@ import math
 
 import numpy as np
 import pytest
-from oval_core.errors import PluginError
-from oval_core.scene import RunParameters
+from oval_core.api import PluginError, RunParameters
+from oval_core.testing import ContactSpec, parametrize_with_checks
 
 from oval_contact_viscoelastic import plugin
 from oval_contact_viscoelastic.kernels import contact_force, reset_history
@@ -28,6 +28,17 @@ def force(overlap, vn, mparams, vt=(0.0, 0.0, 0.0), hist=None, dt=0.01):
 def params(zeta=0.2, frict=0.0, pcrit3=0.0, **extra):
     run = RunParameters(kn=2.0, kratio=0.5, frict=frict, pcrit=(0.0, 0.0, pcrit3))
     return plugin.parameters(run, {"zeta": zeta, **extra})
+
+
+def conformance_parameters(damping, friction):
+    """mparams for the kit: its damping fraction is the dashpot's zeta."""
+    return plugin.parameters(RunParameters(kn=1.0, kratio=0.5, frict=friction), {"zeta": damping})
+
+
+@parametrize_with_checks([ContactSpec(plugin, parameters=conformance_parameters)])
+def test_conformance(spec, check):
+    """Every property oval asks of a contact model (oval_core.testing)."""
+    check(spec)
 
 
 def test_parameters_follow_oval_conventions():
@@ -112,13 +123,12 @@ def test_advised_step_shrinks_with_damping():
 
 
 def test_head_on_impact_restitution():
-    from oval_core.registry import find_plugins
+    from oval_core.api import find_plugins
 
     info = find_plugins().get("contact.linear_viscoelastic")
     if info is None:
         pytest.skip("the distribution is not installed (pip install .): oval cannot find it")
-    from oval_core.run import Run
-    from oval_core.scene import Assembly, Scene, Segment
+    from oval_core.api import Assembly, Run, Scene, Segment
 
     dt, speed = 0.01, 0.1
     assembly = Assembly(kshape=1, dim=2, xcell=np.diag([20.0, 20.0, 1.0]),
