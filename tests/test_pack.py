@@ -13,7 +13,6 @@ from click.testing import CliRunner
 from conftest import REPO
 
 from oval_core.apps.pack import (
-    eq2_ratio_bounds,
     pack,
     pack_command,
     parse_aspect,
@@ -25,6 +24,7 @@ from oval_core.errors import InputError, PluginError
 from oval_core.formats.dfile import format_dfile, read_dfile
 from oval_core.run import Run
 from oval_core.scene import RunParameters, Scene, Segment
+from oval_plugins.shape_oval import ratio_bounds as eq2_ratio_bounds
 
 
 def fresh_run(assembly, shape=None):

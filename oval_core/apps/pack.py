@@ -316,17 +316,15 @@ def parse_dim_ratio(text: str | None, dim: int) -> tuple[float, ...]:
 
 
 # ------------------------------------------------------------------ shapes
-def eq2_ratio_bounds(beta_degrees: float) -> tuple[float, float]:
-    """The open interval of oval height/width ratios of eq. (2) (manual §9.1.4)."""
-    beta = math.radians(beta_degrees)
-    lower = (1.0 - math.cos(beta)) / math.sin(beta)
-    upper = math.inf if beta_degrees >= 90.0 else math.cos(beta) / (1.0 - math.sin(beta))
-    return lower, upper
-
-
 @dataclass
 class _Shape:
-    """A shape plugin and how pack makes its particle columns."""
+    """A shape plugin and how pack makes its particle columns.
+
+    What the columns are is the plugin's: ``pack_columns(rng, mean_radius,
+    aspect) -> (shape_params, orientations)``, and the optional
+    ``elongated`` (pack draws aspect ratios), ``has_splice_angle`` (the
+    D-file has β), ``check_pack_aspect(low, high, beta)`` and
+    ``orientation_period`` (θ is kept in [0, period))."""
 
     plugin: object
     name: str
@@ -338,25 +336,10 @@ class _Shape:
     def columns(self, rng, mean_radius: np.ndarray, aspect: np.ndarray | None):
         """(shape_params, orientations) of the D-file columns (§9.2) for the mean radii."""
         n = mean_radius.size
-        custom = getattr(self.plugin, "pack_columns", None)
-        if custom is not None:
-            params, orient = custom(rng, mean_radius, aspect)
-            params = np.asarray(params, dtype=float).reshape(n, -1)
-            orient = np.asarray(orient, dtype=float).reshape(n, -1)
-            return params, orient
-        if self.kshape in (1, 4):  # circle, sphere: the radius
-            return mean_radius.reshape(n, 1).copy(), np.zeros((n, 0))
-        theta = 180.0 * rng.random(n)  # random orientation, degrees (§9.2.2, Fig. 5)
-        if self.kshape == 2:
-            # oval: half-width, height/width = 1/aspect (the width is the long
-            # axis, as in OVAL's samples), θ; mean radius (a + ratio·a)/2
-            ratio = 1.0 / aspect
-            half_width = 2.0 * mean_radius / (1.0 + ratio)
-            return np.column_stack([half_width, ratio]), theta.reshape(n, 1)
-        # ellipse: major radius, minor/major <= 1, θ; mean radius (a + b)/2
-        ratio = np.minimum(aspect, 1.0 / aspect)
-        major = 2.0 * mean_radius / (1.0 + ratio)
-        return np.column_stack([major, ratio]), theta.reshape(n, 1)
+        params, orient = self.plugin.pack_columns(rng, mean_radius, aspect)
+        params = np.asarray(params, dtype=float).reshape(n, -1)
+        orient = np.asarray(orient, dtype=float).reshape(n, -1)
+        return params, orient
 
 
 def _load_shape(name: str, aspect: AspectDistribution | None, beta: float | None) -> _Shape:
@@ -367,22 +350,21 @@ def _load_shape(name: str, aspect: AspectDistribution | None, beta: float | None
     dim = int(getattr(plugin, "dim", 0))
     if dim not in (2, 3) or not callable(getattr(plugin, "build", None)):
         raise PluginError(f"shape plugin '{name}' does not declare dim 2 or 3 and build()")
-    custom = callable(getattr(plugin, "pack_columns", None))
-    if not custom and kshape not in (1, 2, 3, 4):
+    if not callable(getattr(plugin, "pack_columns", None)):
         raise PluginError(
-            f"oval pack cannot make particles of shape '{name}' (kshape {kshape}): it knows "
-            "kshape 1 circle, 2 oval, 3 ellipse and 4 sphere; a shape plugin can add "
-            "pack_columns(rng, mean_radius, aspect) -> (shape_params, orientations)"
+            f"oval pack cannot make particles of shape '{name}' (kshape {kshape}): its plugin "
+            "has no pack_columns(rng, mean_radius, aspect) -> (shape_params, orientations)"
         )
-    elongated = kshape in (2, 3) and not custom
-    if aspect is not None and kshape in (1, 4) and not custom:
+    # None: the plugin does not say, and takes the aspect ratios as given
+    elongated = getattr(plugin, "elongated", None)
+    if aspect is not None and elongated is False:
         raise InputError(
             f"aspect ratios apply to elongated particles; {name} particles have none",
             field="--aspect",
         )
     if elongated and aspect is None:
         aspect = parse_aspect(DEFAULT_ASPECT)
-    if kshape in (2, 5):
+    if getattr(plugin, "has_splice_angle", False):
         beta = DEFAULT_BETA if beta is None else float(beta)
         if not 0.0 < beta <= 90.0:
             raise InputError(
@@ -390,17 +372,9 @@ def _load_shape(name: str, aspect: AspectDistribution | None, beta: float | None
             )
     else:
         beta = None
-    if kshape == 2 and not custom:
-        # the D-file's height/width ratio is 1/aspect; eq. (2) bounds it
-        lower, upper = eq2_ratio_bounds(beta)
-        if not (lower < 1.0 / aspect.high and 1.0 / aspect.low < upper):
-            raise InputError(
-                f"aspect ratios {aspect.low:g}..{aspect.high:g} give height/width ratios "
-                f"{1 / aspect.high:.6g}..{1 / aspect.low:.6g}, outside the range "
-                f"{lower:.6g} < ratio < {upper:.6g} that eq. (2) allows for beta = {beta:g}°; "
-                "change --aspect or --beta",
-                field="--aspect",
-            )
+    check = getattr(plugin, "check_pack_aspect", None)
+    if check is not None and aspect is not None:
+        check(aspect.low, aspect.high, beta)
     return _Shape(plugin, name, kshape, dim, beta, aspect)
 
 
@@ -906,15 +880,16 @@ def _compact_to_void_ratio(
     return best[2]
 
 
-def wrap(assembly: Assembly) -> Assembly:
-    """Bring every centre into the (diagonal) cell, [0, L) on each axis, and
-    the orientation angle of ovals and ellipses into [0°, 180°)."""
+def wrap(assembly: Assembly, orientation_period: float | None = None) -> Assembly:
+    """Bring every centre into the (diagonal) cell, [0, L) on each axis, and a
+    single orientation angle into [0, ``orientation_period``) (the shape
+    plugin's: 180° for ovals and ellipses; None leaves it)."""
     side = np.diag(assembly.xcell)[: assembly.dim]
     pos = assembly.positions.copy()
     pos[:, : assembly.dim] = np.mod(pos[:, : assembly.dim], side)
     orient = assembly.orientations
-    if assembly.kshape in (2, 3) and orient.shape[1] == 1:
-        orient = np.mod(orient, 180.0)
+    if orientation_period is not None and orient.shape[1] == 1:
+        orient = np.mod(orient, float(orientation_period))
     return replace(assembly, positions=pos, orientations=orient)
 
 
@@ -1155,7 +1130,7 @@ def _pack_drawn(
             )
             target = {"kind": kind, "value": float(value)}
             state = _compact_to_stress(st, _Target(kind, float(value)), phi_gas, chi1_tol)
-        result = wrap(st.assembly)
+        result = wrap(st.assembly, getattr(shape.plugin, "orientation_period", None))
         # the report is that of the file as written: 17 digits read back bit
         # for bit, so the text is formatted, read again and measured
         from oval_core.api import format_dfile, read_dfile

@@ -30,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from oval_core.api import (
+    KSHAPE_PLUGINS,
     Assembly,
     InputError,
     RunParameters,
@@ -135,11 +136,16 @@ def elongated_lattice(kshape: int, ratio: float, nx: int, ny: int, beta: float |
 
 
 def oval_ratio_bounds(beta_degrees: float) -> tuple[float, float]:
-    """The open interval of height/width ratios of eq. (2), manual §9.1.4."""
-    beta = math.radians(beta_degrees)
-    lower = (1.0 - math.cos(beta)) / math.sin(beta)
-    upper = math.inf if beta_degrees >= 90.0 else math.cos(beta) / (1.0 - math.sin(beta))
-    return lower, upper
+    """The open interval of height/width ratios of eq. (2), manual §9.1.4, as
+    the oval shape plugin states it; (nan, nan) where it is not installed
+    (the cases that use it then report themselves skipped)."""
+    from oval_core.api import PluginError, Registry
+
+    try:
+        oval = Registry().load("shape", "oval")
+    except PluginError:
+        return math.nan, math.nan
+    return oval.ratio_bounds(beta_degrees)
 
 
 # ============================================================ running a scene
@@ -186,7 +192,7 @@ def make_scene(assembly: Assembly, segments, contact: str = "linear", **params) 
     values = dict(algori=1, kn=1.0, kratio=1.0, frict=0.5, sep=0.4, pcrit=(0.05, 0.05, 0.0),
                   rho=1.0, dt=0.0, iupdtm=200)  # fmt: skip
     values.update(params)
-    shape = {1: "circle", 2: "oval", 3: "ellipse", 4: "sphere", 5: "ovoid"}[assembly.kshape]
+    shape = KSHAPE_PLUGINS[assembly.kshape]
     return Scene(name="study", params=RunParameters(**values), segments=list(segments),
                  assembly=assembly,
                  plugins={"shape": shape, "contact": contact, "boundary": "periodic",
@@ -583,7 +589,8 @@ def _stability_cases() -> list[StabilityCase]:
             f"{steps} steps at dt = {fraction} of the advised: energy drift < {bound:.0e}",
             "stable", _elastic_gas_scene(steps, fraction), prepare=None,
             check=_conserves(bound), slow=slow))  # fmt: skip
-    lo, hi = oval_ratio_bounds(45.0)
+    bounds = {beta: oval_ratio_bounds(beta) for beta in (1.0, 45.0, 89.0)}
+    lo, hi = bounds[45.0]
     for label, ratio, nx, ny, beta in (
         ("oval ratio at eq.(2) low", lo * 1.001, 4, 6, 45.0),
         ("oval ratio at eq.(2) high", hi * 0.999, 6, 3, 45.0),
@@ -592,7 +599,7 @@ def _stability_cases() -> list[StabilityCase]:
     ):  # fmt: skip
         cases.append(StabilityCase(
             label, f"aligned ovals, beta = {beta:g}°, height/width {ratio:.5g} "
-            f"(eq. 2: {oval_ratio_bounds(beta)[0]:.4g} … {oval_ratio_bounds(beta)[1]:.4g})",
+            f"(eq. 2: {bounds[beta][0]:.4g} … {bounds[beta][1]:.4g})",
             "stable", _shape_case(2, ratio, nx, ny, beta),
             requires=("shape.oval",)))  # fmt: skip
     cases.append(StabilityCase(

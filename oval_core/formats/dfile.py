@@ -24,6 +24,7 @@ kshape     P    fields
 
 from __future__ import annotations
 
+import functools
 import math
 import re
 from dataclasses import dataclass
@@ -31,9 +32,9 @@ from pathlib import Path
 
 import numpy as np
 
-from oval_core.errors import InputError
+from oval_core.errors import InputError, PluginError
 from oval_core.formats.runfile import fortran_int, fortran_real
-from oval_core.scene import Assembly
+from oval_core.scene import KSHAPE_PLUGINS, Assembly
 
 __all__ = ["read_dfile", "write_dfile", "format_dfile", "PARTICLE_FIELDS"]
 
@@ -112,37 +113,22 @@ def _header_real(path: str, token: str, number: int, name: str) -> float:
     return value
 
 
-def read_dfile(path: str | Path) -> Assembly:
-    """Read a D-file StartFile (manual §9) into an :class:`Assembly`.
+@dataclass
+class _Header:
+    """Lines 1–4 of a D-file: the shape number, the cell and β, with their text."""
 
-    The particle numbers are read as a stream, so a particle may span lines
-    and columns need not be aligned. Fortran spellings (``1.0D+01``,
-    ``0.``) are accepted. Checked here: ``kshape`` 1–5, ``np >= 1``,
-    positive cell spacings (``xcell(3,3)`` only in 3D: 2D ignores it),
-    ``0 < beta <= 90`` for ovals and ovoids, a positive first shape field
-    (radius / half-width), a positive ratio (at most 1 for ellipses), and
-    exactly ``np`` particles. The oval ratio bounds of eq. (2) are left to
-    the oval shape plugin.
+    kshape: int
+    dim: int
+    n: int
+    diagonal: list[float]
+    offsets: list[float]
+    beta: float | None
+    spellings: list[str]
+    body: int  # the line the particles start on
 
-    Raises
-    ------
-    InputError
-        Naming the file, the line and the field (e.g. ``'radius'`` of
-        particle 17) and what was expected.
-    """
-    path = Path(path)
-    source = str(path)
-    try:
-        text = path.read_text(encoding="utf-8", errors="replace")
-    except FileNotFoundError:
-        raise InputError("file not found", file=source) from None
-    except IsADirectoryError:
-        raise InputError("expected a D-file, got a directory", file=source) from None
-    lines = [line.rstrip("\r") for line in text.split("\n")]
-    if lines and lines[-1] == "":
-        lines.pop()
 
-    # line 1: kshape
+def _read_header(source: str, lines: list[str]) -> _Header:
+    """Lines 1–4: kshape, np and the cell spacings, the shear offsets, β."""
     first = lines[0].split() if lines else []
     if not first:
         got = "the file is empty" if not lines else "got a blank line"
@@ -203,13 +189,18 @@ def read_dfile(path: str | Path) -> Assembly:
             )
         spellings.append(token)
         body = 5
+    return _Header(kshape, dim, n, diagonal, offsets, beta, spellings, body)
 
-    # the particles, as a stream of numbers
-    names = PARTICLE_FIELDS[kshape]
-    width = len(names)
+
+def _read_particles(source: str, lines: list[str], head: _Header):
+    """The particle fields, read as a stream of numbers from line ``head.body``.
+
+    Returns (values (n·P,), their tokens, the line of each token)."""
+    names = PARTICLE_FIELDS[head.kshape]
+    n, width = head.n, len(names)
     stream: list[str] = []
     stream_lines: list[int] = []
-    for number in range(body, len(lines) + 1):
+    for number in range(head.body, len(lines) + 1):
         parts = lines[number - 1].split()
         stream += parts
         stream_lines += [number] * len(parts)
@@ -245,11 +236,38 @@ def read_dfile(path: str | Path) -> Assembly:
                 names[column],
             )
         values[k] = value
-    table = values.reshape(n, width)
-    token_lines = np.asarray(stream_lines, dtype=np.int64).reshape(n, width)
+    return values, stream, stream_lines
 
-    def reject(mask: np.ndarray, column: int, expected: str) -> None:
-        bad = np.flatnonzero(mask)
+
+def _positive(values: np.ndarray) -> np.ndarray:
+    return values > 0
+
+
+@functools.cache
+def _plugin_column_checks(kshape: int) -> dict:
+    """The checks of D-file shape columns that the shape plugin of ``kshape``
+    declares (its ``dfile_column_checks``: column → (what is expected, test
+    of the column's values)); none where that plugin is not installed."""
+    from oval_core.registry import Registry
+
+    try:
+        shape = Registry().load("shape", KSHAPE_PLUGINS[kshape])
+    except PluginError:
+        return {}
+    return dict(getattr(shape, "dfile_column_checks", None) or {})
+
+
+def _check_columns(source: str, kshape: int, table, stream, token_lines) -> None:
+    """Positive first shape field and ratio, and the shape plugin's own checks,
+    naming the particle's line and field."""
+    names = PARTICLE_FIELDS[kshape]
+    width = len(names)
+    checks = {0: (f"a {names[0]} > 0", _positive)}
+    if _SHAPE_COLUMNS[kshape] == 2:
+        checks[1] = ("a ratio > 0", _positive)
+    checks.update(_plugin_column_checks(kshape))
+    for column, (expected, test) in sorted(checks.items()):
+        bad = np.flatnonzero(~np.asarray(test(table[:, column]), dtype=bool))
         if bad.size:
             i = int(bad[0])
             raise _error(
@@ -259,18 +277,52 @@ def read_dfile(path: str | Path) -> Assembly:
                 names[column],
             )
 
-    reject(~(table[:, 0] > 0), 0, f"a {names[0]} > 0")
-    if kshape == 3:
-        reject(~((table[:, 1] > 0) & (table[:, 1] <= 1)), 1, "a ratio 0 < ratio <= 1")
-    elif _SHAPE_COLUMNS[kshape] == 2:
-        reject(~(table[:, 1] > 0), 1, "a ratio > 0")
+
+def read_dfile(path: str | Path) -> Assembly:
+    """Read a D-file StartFile (manual §9) into an :class:`Assembly`.
+
+    The particle numbers are read as a stream, so a particle may span lines
+    and columns need not be aligned. Fortran spellings (``1.0D+01``,
+    ``0.``) are accepted. Checked here: ``kshape`` 1–5, ``np >= 1``,
+    positive cell spacings (``xcell(3,3)`` only in 3D: 2D ignores it),
+    ``0 < beta <= 90`` for ovals and ovoids, a positive first shape field
+    (radius / half-width), a positive ratio, what the shape plugin adds
+    (``dfile_column_checks``: ellipses' ratio at most 1), and exactly ``np``
+    particles. The oval ratio bounds of eq. (2) are left to the oval shape
+    plugin's ``validate``.
+
+    Raises
+    ------
+    InputError
+        Naming the file, the line and the field (e.g. ``'radius'`` of
+        particle 17) and what was expected.
+    """
+    path = Path(path)
+    source = str(path)
+    try:
+        text = path.read_text(encoding="utf-8", errors="replace")
+    except FileNotFoundError:
+        raise InputError("file not found", file=source) from None
+    except IsADirectoryError:
+        raise InputError("expected a D-file, got a directory", file=source) from None
+    lines = [line.rstrip("\r") for line in text.split("\n")]
+    if lines and lines[-1] == "":
+        lines.pop()
+
+    head = _read_header(source, lines)
+    kshape, dim, n = head.kshape, head.dim, head.n
+    values, stream, stream_lines = _read_particles(source, lines, head)
+    width = len(PARTICLE_FIELDS[kshape])
+    table = values.reshape(n, width)
+    token_lines = np.asarray(stream_lines, dtype=np.int64).reshape(n, width)
+    _check_columns(source, kshape, table, stream, token_lines)
 
     shape_columns = _SHAPE_COLUMNS[kshape]
     positions = np.zeros((n, 3))
     positions[:, :dim] = table[:, shape_columns : shape_columns + dim]
     xcell = np.zeros((3, 3))
-    xcell[0, 0], xcell[1, 1], xcell[2, 2] = diagonal
-    xcell[0, 1], xcell[0, 2], xcell[1, 2] = offsets
+    xcell[0, 0], xcell[1, 1], xcell[2, 2] = head.diagonal
+    xcell[0, 1], xcell[0, 2], xcell[1, 2] = head.offsets
     assembly = Assembly(
         kshape=kshape,
         dim=dim,
@@ -278,15 +330,15 @@ def read_dfile(path: str | Path) -> Assembly:
         shape_params=table[:, :shape_columns].copy(),
         positions=positions,
         orientations=table[:, shape_columns + dim :].copy(),
-        beta=beta,
+        beta=head.beta,
         source=source,
         lines=token_lines[:, 0].copy(),
     )
-    header_values = diagonal + offsets + ([beta] if beta is not None else [])
+    header_values = head.diagonal + head.offsets + ([head.beta] if head.beta is not None else [])
     setattr(
         assembly,
         _SPELLING,
-        _Spelling(np.concatenate([np.asarray(header_values), values]), spellings + stream),
+        _Spelling(np.concatenate([np.asarray(header_values), values]), head.spellings + stream),
     )
     return assembly
 

@@ -21,6 +21,7 @@ cell. The layers thus hold exactly one element per plotted item.
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 import time
@@ -608,63 +609,64 @@ def wrap(left: str, right: str, width: float, size: float) -> list[str]:
     return lines
 
 
+@functools.cache
+def shape_plugin(name: str):
+    """The shape plugin of a G-file's ``shape``, or None where it is not installed."""
+    from oval_core.api import PluginError, Registry
+
+    try:
+        return Registry().load("shape", name)
+    except PluginError:
+        return None
+
+
 def outline(dwg, state, p: int, centre_pt, theta: float, scale: float):
-    """The SVG element of particle p's true outline, centred at ``centre_pt`` (page)."""
-    cx, cy = (r2(v) for v in centre_pt)
-    shape = state.shape
-    a = float(state.half_width[p]) * scale
-    ratio = float(state.ratio[p])
-    if shape == "circle" or ratio == 1.0:
-        r = float(state.radius[p]) * scale if shape == "circle" else a
-        return dwg.circle(center=(cx, cy), r=r2(r))
-    if shape == "ellipse":
-        element = dwg.ellipse(center=(cx, cy), r=(r2(a), r2(a * ratio)))
-        element["transform"] = f"rotate({-math.degrees(theta):.2f},{cx},{cy})"
-        return element
-    if shape == "oval":
-        d = oval_path(a, ratio * a, state.beta, theta, centre_pt)
-        if d is not None:
-            return dwg.path(d=d)
-        element = dwg.ellipse(center=(cx, cy), r=(r2(a), r2(a * ratio)))
-        element["transform"] = f"rotate({-math.degrees(theta):.2f},{cx},{cy})"
-        return element
-    # a shape oval does not know: its mean-radius circle
-    return dwg.circle(center=(cx, cy), r=r2(float(state.radius[p]) * scale))
+    """The SVG element of particle p's true outline, centred at ``centre_pt`` (page).
 
-
-def oval_path(a: float, h: float, beta_degrees: float, theta: float, centre_pt) -> str | None:
-    """SVG path of a four-arc oval (manual §9.2.2, Fig. 4) in page units.
-
-    ``a`` the half-width along the body axis at angle θ, ``h`` the half-height,
-    β the splice angle from the height axis. The arcs are tangent at the four
-    splice points (±P1, ±P2); with d = (a − h)/(sin β + cos β − 1) the end
-    arcs have radius a − d sin β and the side arcs h + d cos β. None when the
-    arcs degenerate (β at 0° or 90°), and the caller draws an ellipse.
+    The shape plugin says what the outline is (its ``outline(columns, beta,
+    scale)``, in the body frame: ``("circle", r)``, ``("ellipse", rx, ry)``
+    or ``("arcs", points, radii)``); this turns it to the page at the
+    angle θ. A shape that cannot say (its plugin absent here, or without
+    ``outline``) is drawn as its mean-radius circle.
     """
-    b = math.radians(beta_degrees)
-    den = math.sin(b) + math.cos(b) - 1.0
-    if abs(den) < 1e-9:
-        return None
-    d = (a - h) / den
-    r_end = a - d * math.sin(b)
-    r_side = h + d * math.cos(b)
-    if not (r_end > 0 and r_side > 0):
-        return None
-    px = (a - r_end) + r_end * math.sin(b)
-    py = r_end * math.cos(b)
+    cx, cy = (r2(v) for v in centre_pt)
+    draw = getattr(shape_plugin(state.shape), "outline", None)
+    if draw is None:
+        return dwg.circle(center=(cx, cy), r=r2(float(state.radius[p]) * scale))
+    kind, *sizes = draw((state.half_width[p], state.ratio[p]), state.beta, scale)
+    if kind == "circle":
+        return dwg.circle(center=(cx, cy), r=r2(sizes[0]))
+    if kind == "ellipse":
+        element = dwg.ellipse(center=(cx, cy), r=(r2(sizes[0]), r2(sizes[1])))
+        element["transform"] = f"rotate({-math.degrees(theta):.2f},{cx},{cy})"
+        return element
+    if kind == "arcs":
+        return dwg.path(d=arc_path(sizes[0], sizes[1], theta, centre_pt))
+    raise ValueError(f"shape '{state.shape}' gave an outline of unknown kind {kind!r}")
+
+
+def arc_path(points, radii, theta: float, centre_pt) -> str:
+    """SVG path of a closed chain of circular arcs, in page units.
+
+    ``points`` (body frame, counter-clockwise, y up) and ``radii``: arc k runs
+    from point k to point k + 1 (the last back to the first), turned by θ
+    and centred at ``centre_pt``.
+    """
     c, s = math.cos(theta), math.sin(theta)
 
     def page(x, y):
         # body frame → model direction → page (y down)
         return (r2(centre_pt[0] + c * x - s * y), r2(centre_pt[1] - (s * x + c * y)))
 
-    p1, p2, p3, p4 = page(px, py), page(-px, py), page(-px, -py), page(px, -py)
-    rs, re = r2(r_side), r2(r_end)
-    # counter-clockwise in the model is, on the y-down page, the direction of
-    # decreasing angle: sweep-flag 0
-    return (f"M{p1[0]},{p1[1]}A{rs},{rs} 0 0 0 {p2[0]},{p2[1]}"
-            f"A{re},{re} 0 0 0 {p3[0]},{p3[1]}A{rs},{rs} 0 0 0 {p4[0]},{p4[1]}"
-            f"A{re},{re} 0 0 0 {p1[0]},{p1[1]}Z")  # fmt: skip
+    corners = [page(x, y) for x, y in points]
+    d = f"M{corners[0][0]},{corners[0][1]}"
+    for k, radius in enumerate(radii):
+        end = corners[(k + 1) % len(corners)]
+        r = r2(radius)
+        # counter-clockwise in the model is, on the y-down page, the direction
+        # of decreasing angle: sweep-flag 0
+        d += f"A{r},{r} 0 0 0 {end[0]},{end[1]}"
+    return d + "Z"
 
 
 def today() -> str:

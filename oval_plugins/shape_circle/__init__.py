@@ -43,4 +43,19 @@ class Circle(ShapePlugin):
         return np.column_stack([data.params[:, 0], np.ones(len(data.params))])
 
 
+    # ------------------------------------------------------- what oval pack asks
+    #: pack draws no aspect ratio: the radius is the mean radius
+    elongated = False
+
+    def pack_columns(self, rng, mean_radius: np.ndarray, aspect=None):
+        """D-file column (the radius) for the mean radii; no orientation columns."""
+        n = mean_radius.size
+        return mean_radius.reshape(n, 1).copy(), np.zeros((n, 0))
+
+    # ------------------------------------------------------- what the plots ask
+    def outline(self, columns, beta: float, scale: float) -> tuple:
+        """``("circle", radius)``, the radius × ``scale``; ``columns`` are the Fb columns."""
+        return ("circle", float(columns[0]) * scale)
+
+
 plugin = Circle()

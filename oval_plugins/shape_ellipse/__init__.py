@@ -93,4 +93,37 @@ class Ellipse(ShapePlugin):
         return {"deep": int(params[:, k.P_DEEP].sum()), "capped": int(params[:, k.P_CAP].sum())}
 
 
+    # ------------------------------------------------------- what the D-file reader asks
+    #: checks of a D-file particle column beyond "positive": column → (what
+    #: was expected, test of the column's values)
+    dfile_column_checks = {
+        1: ("a ratio 0 < ratio <= 1", lambda v: (v > 0) & (v <= 1)),
+    }
+
+    # ------------------------------------------------------- what oval pack asks
+    #: pack draws an aspect ratio per particle
+    elongated = True
+    #: an ellipse turned by 180° is the same ellipse: pack keeps θ in [0°, 180°)
+    orientation_period = 180.0
+
+    def pack_columns(self, rng, mean_radius: np.ndarray, aspect: np.ndarray):
+        """D-file columns (major radius, minor/major <= 1) and θ (degrees) for
+        the mean radii (a + b)/2; θ uniform in [0°, 180°) (§9.2.3)."""
+        n = mean_radius.size
+        theta = 180.0 * rng.random(n)
+        ratio = np.minimum(aspect, 1.0 / aspect)
+        major = 2.0 * mean_radius / (1.0 + ratio)
+        return np.column_stack([major, ratio]), theta.reshape(n, 1)
+
+    # ------------------------------------------------------- what the plots ask
+    def outline(self, columns, beta: float, scale: float) -> tuple:
+        """``("ellipse", major, minor)`` in the body frame, lengths × ``scale``
+        (a circle when the ratio is 1); ``columns`` are the Fb columns."""
+        a = float(columns[0]) * scale
+        ratio = float(columns[1])
+        if ratio == 1.0:
+            return ("circle", a)
+        return ("ellipse", a, a * ratio)
+
+
 plugin = Ellipse()

@@ -253,5 +253,67 @@ class Oval(ShapePlugin):
         """Half-width and aspect ratio (height/width) as the Fb-file lists them (§10.6.2)."""
         return np.column_stack([data.params[:, k.P_HALF_WIDTH], data.params[:, k.P_RATIO]])
 
+    # ------------------------------------------------------- what oval pack asks
+    #: pack draws an aspect ratio per particle, and the D-file has line 4 (β)
+    elongated = True
+    has_splice_angle = True
+    #: an oval turned by 180° is the same oval: pack keeps θ in [0°, 180°)
+    orientation_period = 180.0
+
+    @staticmethod
+    def ratio_bounds(beta_degrees: float) -> tuple[float, float]:
+        """The open interval of height/width ratios eq. (2) allows for β (degrees)."""
+        return ratio_bounds(beta_degrees)
+
+    def pack_columns(self, rng, mean_radius: np.ndarray, aspect: np.ndarray):
+        """D-file columns (half-width, height/width) and θ (degrees) for the mean radii.
+
+        The width is the long axis, as in OVAL's samples: height/width =
+        1/aspect; the mean radius is (a + ratio·a)/2 (§12); θ is uniform in
+        [0°, 180°) (§9.2.2, Fig. 5)."""
+        n = mean_radius.size
+        theta = 180.0 * rng.random(n)
+        ratio = 1.0 / aspect
+        half_width = 2.0 * mean_radius / (1.0 + ratio)
+        return np.column_stack([half_width, ratio]), theta.reshape(n, 1)
+
+    def check_pack_aspect(self, low: float, high: float, beta: float) -> None:
+        """Refuse aspect ratios low..high whose height/width ratios 1/aspect
+        fall outside eq. (2) for β (``oval pack --aspect``)."""
+        lower, upper = ratio_bounds(beta)
+        if not (lower < 1.0 / high and 1.0 / low < upper):
+            raise InputError(
+                f"aspect ratios {low:g}..{high:g} give height/width ratios "
+                f"{1 / high:.6g}..{1 / low:.6g}, outside the range "
+                f"{lower:.6g} < ratio < {upper:.6g} that eq. (2) allows for beta = {beta:g}°; "
+                "change --aspect or --beta",
+                field="--aspect",
+            )
+
+    # ------------------------------------------------------- what the plots ask
+    def outline(self, columns, beta: float, scale: float) -> tuple:
+        """The outline to draw, in the body frame, lengths × ``scale``:
+        ``("arcs", points, radii)`` — the four tangent arcs (§9.2.2, Fig. 4),
+        counter-clockwise from the splice point P1, arc k from point k to
+        point k + 1 — or an ellipse/circle where the arcs degenerate (β at 0°
+        or 90°). ``columns`` are the Fb columns (half-width, height/width)."""
+        a = float(columns[0]) * scale
+        ratio = float(columns[1])
+        if ratio == 1.0:
+            return ("circle", a)
+        h = ratio * a
+        b = math.radians(beta)
+        den = math.sin(b) + math.cos(b) - 1.0
+        if abs(den) >= 1e-9:
+            d = (a - h) / den
+            r_end = a - d * math.sin(b)
+            r_side = h + d * math.cos(b)
+            if r_end > 0 and r_side > 0:
+                px = (a - r_end) + r_end * math.sin(b)
+                py = r_end * math.cos(b)
+                points = ((px, py), (-px, py), (-px, -py), (px, -py))
+                return ("arcs", points, (r_side, r_end, r_side, r_end))
+        return ("ellipse", a, a * ratio)
+
 
 plugin = Oval()

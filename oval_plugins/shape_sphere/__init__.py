@@ -40,4 +40,14 @@ class Sphere(ShapePlugin):
         return np.column_stack([data.params[:, 0], positions])
 
 
+    # ------------------------------------------------------- what oval pack asks
+    #: pack draws no aspect ratio: the radius is the mean radius
+    elongated = False
+
+    def pack_columns(self, rng, mean_radius: np.ndarray, aspect=None):
+        """D-file column (the radius) for the mean radii; no orientation columns."""
+        n = mean_radius.size
+        return mean_radius.reshape(n, 1).copy(), np.zeros((n, 0))
+
+
 plugin = Sphere()
