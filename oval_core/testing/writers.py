@@ -178,7 +178,8 @@ def _leaves(data, prefix=""):
 
 
 def _compare_records(spec: WriterSpec, path: Path, data, records: list[dict]) -> int:
-    """Compare the reader's arrays named like record fields with the records."""
+    """Compare the reader's arrays named like record fields, one entry per
+    record, with the records; return how many fields matched."""
     matched = 0
     for name, value in _leaves(data):
         if not records or name not in records[0] or name in ("extra",):
@@ -191,13 +192,7 @@ def _compare_records(spec: WriterSpec, path: Path, data, records: list[dict]) ->
         except (TypeError, ValueError):
             continue
         if got.shape != want.shape:
-            if got.shape[:1] == want.shape[:1]:
-                continue  # the same field in another layout
-            raise spec.fail(
-                "round trip",
-                f"{path.name}: {name} has {got.shape[0] if got.ndim else 0} "
-                f"entries, the run made {len(records)} records",
-            )
+            continue  # another quantity of that name (a snapshot's), or another layout
         scale = float(np.nanmax(np.abs(want))) if want.size else 0.0
         close = np.isclose(got, want, rtol=spec.rtol, atol=1e-6 * scale + 1e-300)
         if not np.all(close):

@@ -8,8 +8,10 @@ import numpy as np
 import pytest
 
 import oval_core
-from oval_core.scene import RunParameters
+from oval_core.api import RunParameters
+from oval_core.testing import WriterSpec, parametrize_with_checks
 from oval_plugins.writer_afile import AFileWriter, read_afile, standard_columns
+from oval_plugins.writer_afile import plugin as afile_plugin
 
 B_QUANTITIES = [
     "knrgy", "pnrgy", "chi1", "chi2", "chi3", "chi4", "psi", "viscbt", "viscct", "slidet",
@@ -171,3 +173,13 @@ def test_plugin_object():
     from oval_plugins.writer_afile import plugin
 
     assert plugin.kind == "writer" and plugin.name == "afile"
+
+
+# ------------------------------------------------------------ conformance
+@parametrize_with_checks(
+    [WriterSpec(afile_plugin, files=("A*.txt",), read=read_afile, records=True)]
+)
+def test_conformance(spec, check):
+    """The kit's writer checks: the A-file appears, reads back as the run's
+    records, and is complete after a run stopped by an error."""
+    check(spec)

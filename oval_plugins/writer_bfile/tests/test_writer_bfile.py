@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 import oval_core
-from oval_core.scene import RunParameters
+from oval_core.api import RunParameters
+from oval_core.testing import WriterSpec, parametrize_with_checks
 from oval_plugins.writer_bfile import (
     FORMAT_2D,
     FORMAT_3D,
@@ -22,6 +23,7 @@ from oval_plugins.writer_bfile import (
     read_bfile,
     read_bfile_header,
 )
+from oval_plugins.writer_bfile import plugin as bfile_plugin
 
 # The manual's format statements, copied as printed (§10.3 and §10.4).
 MANUAL_FORMAT_2D = """
@@ -367,3 +369,20 @@ def test_reader_splits_touching_fields(tmp_path):
     data = read_bfile(tmp_path / "BLoad1")
     assert data["psi"][0] == -3.29e-07
     assert data["pnrgy"][0] == 9.690910
+
+
+# ------------------------------------------------------------ conformance
+#: the record fields a B-file holds as the record has them (it keeps one shear
+#: stress, filled in symmetrically, and no 3D-only terms in 2D)
+BFILE_FIELDS = ("timer", "defout", "knrgy", "pnrgy", "ntacts", "chi1", "chi2", "chi3", "chi4",
+                "psi", "viscbt", "slidet", "work1t", "xloops")  # fmt: skip
+
+
+@parametrize_with_checks(
+    [WriterSpec(bfile_plugin, files=("B*",), read=read_bfile, records=True, fields=BFILE_FIELDS)]
+)
+def test_conformance(spec, check):
+    """The kit's writer checks: the B-file appears, reads back (through the
+    reader derived from the same layout) as the run's records to the format's
+    digits, and is complete after a run stopped by an error."""
+    check(spec)

@@ -15,6 +15,7 @@ from oval_core.formats.dfile import read_dfile
 from oval_core.hookspecs import hookimpl
 from oval_core.run import Run
 from oval_core.scene import RunParameters, Scene, Segment
+from oval_core.testing import WriterSpec, parametrize_with_checks
 from oval_plugins.writer_ffiles import (
     FA_LAYOUT,
     FB_2D,
@@ -35,6 +36,7 @@ from oval_plugins.writer_ffiles import (
     read_fd,
     write_ffiles,
 )
+from oval_plugins.writer_ffiles import plugin as ffiles_plugin
 
 STARTFILES = Path(__file__).resolve().parents[3].parent / "shared" / "reference" / "startfiles"
 
@@ -405,3 +407,23 @@ def test_plugin_object():
     from oval_plugins.writer_ffiles import plugin
 
     assert plugin.kind == "writer" and plugin.name == "ffiles"
+
+
+# ------------------------------------------------------------ conformance
+def read_any(path):
+    """The reader of an F-file by the start of its name (Fa, Fb, Fc, Fd)."""
+    readers = {"Fa": read_fa, "Fb": read_fb, "Fc": read_fc, "Fd": read_fd}
+    return readers[Path(path).name[:2]](path)
+
+
+@parametrize_with_checks(
+    [
+        WriterSpec(
+            ffiles_plugin, files=("Fa*", "Fb*", "Fc*", "Fd*"), read=read_any, segment={"imicro": 1}
+        )
+    ]  # fmt: skip
+)
+def test_conformance(spec, check):
+    """The kit's writer checks: the four F-files of each imicro segment appear,
+    read back, and survive a run stopped by an error."""
+    check(spec)

@@ -13,7 +13,9 @@ from oval_core.formats.dfile import read_dfile
 from oval_core.hookspecs import hookimpl
 from oval_core.run import Run
 from oval_core.scene import RunParameters, Scene, Segment
+from oval_core.testing import WriterSpec, parametrize_with_checks
 from oval_plugins.writer_gfile import GFILE_FORMAT, gfile_name, read_gfile, write_gfile
+from oval_plugins.writer_gfile import plugin as gfile_plugin
 
 STARTFILES = Path(__file__).resolve().parents[3].parent / "shared" / "reference" / "startfiles"
 
@@ -149,3 +151,13 @@ def test_plugin_object():
     from oval_plugins.writer_gfile import plugin
 
     assert plugin.kind == "writer" and plugin.name == "gfile"
+
+
+# ------------------------------------------------------------ conformance
+@parametrize_with_checks(
+    [WriterSpec(gfile_plugin, files=("G*.h5",), read=read_gfile, segment={"iplot": 1})]
+)
+def test_conformance(spec, check):
+    """The kit's writer checks: a G-file per iplot segment, each read back,
+    none left half-written by a run stopped by an error."""
+    check(spec)

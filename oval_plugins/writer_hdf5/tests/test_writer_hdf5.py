@@ -15,7 +15,9 @@ from oval_core.formats.dfile import read_dfile
 from oval_core.hookspecs import hookimpl
 from oval_core.run import Run
 from oval_core.scene import RunParameters, Scene, Segment
+from oval_core.testing import WriterSpec, parametrize_with_checks
 from oval_plugins.writer_hdf5 import ARCHIVE_FORMAT, HDF5Writer, archive_path, read_archive
+from oval_plugins.writer_hdf5 import plugin as hdf5_plugin
 
 STARTFILES = Path(__file__).resolve().parents[3].parent / "shared" / "reference" / "startfiles"
 
@@ -186,3 +188,18 @@ def test_plugin_object():
     from oval_plugins.writer_hdf5 import plugin
 
     assert plugin.kind == "writer" and plugin.name == "hdf5"
+
+
+# ------------------------------------------------------------ conformance
+@parametrize_with_checks(
+    [
+        WriterSpec(
+            hdf5_plugin, files=("*.h5",), read=read_archive, records=True, segment={"imicro": 1}
+        )
+    ]  # fmt: skip
+)
+def test_conformance(spec, check):
+    """The kit's writer checks: the archive appears, its macro table reads back
+    as the run's records, and it is closed and readable after a run stopped
+    by an error."""
+    check(spec)

@@ -9,8 +9,10 @@ from types import SimpleNamespace
 import pytest
 
 import oval_core
-from oval_core.scene import RunParameters
+from oval_core.api import RunParameters
+from oval_core.testing import WriterSpec, parametrize_with_checks
 from oval_plugins.writer_screen import ScreenWriter, table_header, table_row
+from oval_plugins.writer_screen import plugin as screen_plugin
 
 # The manual's example (§11), less the interactive prompts.
 SUMMARY_START = {
@@ -189,3 +191,11 @@ def test_plugin_object():
     from oval_plugins.writer_screen import plugin
 
     assert plugin.kind == "writer" and plugin.name == "screen"
+
+
+# ------------------------------------------------------------ conformance
+@parametrize_with_checks([WriterSpec(screen_plugin, stdout=True)])
+def test_conformance(spec, check):
+    """The kit's writer checks: the table reaches standard output, and a run
+    stopped by an error still ends cleanly."""
+    check(spec)
