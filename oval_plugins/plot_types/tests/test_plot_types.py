@@ -11,6 +11,7 @@ import pytest
 
 from oval_core.plotting import data as pd
 from oval_core.plotting.framework import BUILTIN_TYPES, build_options, make_plot, resolve_type
+from oval_core.testing import PlotSpec, parametrize_with_checks
 
 SVG = "{http://www.w3.org/2000/svg}"
 STATUS = {"part_posn", "graph", "contact_forc", "contact_stress"}
@@ -467,3 +468,57 @@ def test_dislocations_count(gfiles, tmp_path, states):
     for tangents in (t[e1], t[e2]):
         assert np.all(np.abs(np.sum(vectors * tangents, axis=1)) >= np.cos(np.pi / 4) * length
                       - 1e-12)  # fmt: skip
+
+
+# ------------------------------------------------------------ conformance
+def _edges(states):
+    return states[0].graph.n_edges
+
+
+def _vertices(states):
+    return int(states[0].in_graph.sum())
+
+
+def _faces(states):
+    return states[0].graph.n_faces
+
+
+#: layers whose elements are one per data item (per edge, vertex, cell …)
+COUNTS = {
+    "part_posn": {"particles": lambda states: states[0].n},
+    "graph": {"edges": _edges, "vertices": _vertices},
+    "contact_forc": {"forces": _edges},
+    "contact_stress": {"contributions": _edges},
+    "part_move": {"arrows": _vertices},
+    "part_rotat": {"particles": _vertices},
+    "move_rotat": {"initial": _vertices, "final": _vertices},
+    "cell_def": {"cells": _faces},
+    "cell_rotat": {"cells": _faces},
+    "cell_rotgrad": {"arrows": _faces},
+    "contact_move": {"movements": _edges},
+}
+
+
+def _refused(plugin):
+    """Combinations §21 refuses, for the types that take the options."""
+    refused = []
+    if "ielast" in plugin.options:
+        refused.append({"ielast": "inelastic", "istran": 0})
+    if "ifiltr" in plugin.options:
+        refused += [{"ifiltr": 4}, {"ifiltr": 7}, {"ifiltr": 3, "beta": 30.0}]
+    return refused
+
+
+def _spec(name):
+    plugin = resolve_type(name)
+    return PlotSpec(plugin, counts=COUNTS.get(name, {}), refused=_refused(plugin))
+
+
+SPECS = [_spec(name) for name in BUILTIN_TYPES.values()]
+
+
+@parametrize_with_checks(SPECS)
+def test_conformance(spec, check):
+    """The kit's plot checks on G-files of its own tiny run: well-formed SVG
+    with an element per data item, refusals as InputError."""
+    check(spec)
