@@ -12,6 +12,9 @@
     ``oval_core.api`` and ``oval_core.apps.*``, as a third party would.
 (d) ``oval_core/formats``, ``analysis`` and ``plotting`` never import
     ``oval_core.apps`` or ``oval_core.cli``.
+(e) The plotting framework (``oval_core/plotting/**``) imports from the
+    core only ``oval_core.api`` and ``oval_core.plotting.*``: plot types
+    and the framework see the same surface.
 
 Every ``import`` statement counts, at module level or inside a function.
 The check reads the files with :mod:`ast` and imports nothing.
@@ -118,6 +121,7 @@ def violations(relpath: str, source: str, plugin_packages=()) -> list[str]:
     app = parts[:2] == ("oval_core", "apps")
     layer = parts[0] == "oval_core" and len(parts) > 2 and parts[1] in (
         "formats", "analysis", "plotting")  # fmt: skip
+    plotting = parts[:2] == ("oval_core", "plotting")
     others = {"oval_plugins", *plugin_packages}
     out: list[str] = []
 
@@ -137,6 +141,10 @@ def violations(relpath: str, source: str, plugin_packages=()) -> list[str]:
         return _top(module) != "oval_core" or any(
             _within(module, m) for m in ("oval_core.api", "oval_core.apps"))  # fmt: skip
 
+    def plotting_ok(module):
+        return _top(module) != "oval_core" or any(
+            _within(module, m) for m in ("oval_core.api", "oval_core.plotting"))  # fmt: skip
+
     def layer_ok(module):
         return not (_within(module, "oval_core.apps") or _within(module, "oval_core.cli"))
 
@@ -147,6 +155,7 @@ def violations(relpath: str, source: str, plugin_packages=()) -> list[str]:
         (plugin, plugin_ok, False, "a plugin never imports another plugin"),
         (app, app_ok, True, "an application imports from the core only oval_core.api"),
         (layer, layer_ok, False, "formats, analysis and plotting never import apps or cli"),
+        (plotting, plotting_ok, True, "the plotting imports from the core only oval_core.api"),
     ]  # fmt: skip
     for line, module, names in imports(source, name, is_package):
         for applies, ok, only, rule in rules:
@@ -210,6 +219,8 @@ def test_the_tree_keeps_the_import_rules():
      "oval_core/formats/x.py:1: imports oval_core.apps.pack (formats, analysis"),
     ("oval_core/plotting/x.py", "from oval_core import cli\n",
      "oval_core/plotting/x.py:1: imports oval_core.cli (formats, analysis"),
+    ("oval_core/plotting/x.py", "def f():\n    from oval_core.registry import Registry\n",
+     "oval_core/plotting/x.py:2: imports oval_core.registry (the plotting imports"),
 ])  # fmt: skip
 def test_the_checker_catches_a_broken_rule(relpath, source, expected):
     found = violations(relpath, source)
@@ -229,6 +240,7 @@ def test_the_checker_catches_a_broken_rule(relpath, source, expected):
     ("oval_core/apps/tool.py",
      "from oval_core.api import Run\nfrom oval_core.apps.pack import pack\n"),
     ("oval_core/formats/x.py", "from oval_core.scene import Assembly\n"),
+    ("oval_core/plotting/x.py", "from oval_core.api import Registry\nfrom . import svg as ps\n"),
     ("oval_plugins/shape_x/tests/test_x.py", "from oval_core.run import Run\n"),
 ])  # fmt: skip
 def test_the_checker_lets_the_rules_be(relpath, source):
