@@ -55,7 +55,7 @@ from oval_core.scene import (
 )
 from oval_core.writer import WriterPlugin
 
-_EAGER = [
+__all__ = [
     "__version__", "BodyForcePlugin", "BoundaryPlugin", "ContactPlugin", "ControlPlugin",
     "ShapeData", "ShapePlugin", "WriterPlugin", "hookimpl", "OvalError", "InputError",
     "PluginError", "SimulationError", "user_errors", "COMPONENTS", "IMODEL_PLUGINS",
@@ -86,7 +86,7 @@ _LAZY_WHOLE = {"plot_data": "oval_core.plotting.data"}
 
 _LAZY = {name: module for module, names in _LAZY_MODULES.items() for name in names}
 
-__all__ = _EAGER + list(_LAZY) + list(_LAZY_WHOLE)
+__all__ += [*_LAZY, *_LAZY_WHOLE]
 
 
 def __getattr__(name: str):

@@ -42,7 +42,6 @@ class Circle(ShapePlugin):
         """Half-width and aspect ratio as the Fb-file lists them (§10.6.2)."""
         return np.column_stack([data.params[:, 0], np.ones(len(data.params))])
 
-
     # ------------------------------------------------------- what oval pack asks
     #: pack draws no aspect ratio: the radius is the mean radius
     elongated = False

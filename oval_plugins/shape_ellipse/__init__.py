@@ -92,7 +92,6 @@ class Ellipse(ShapePlugin):
         params = getattr(data_or_params, "params", data_or_params)
         return {"deep": int(params[:, k.P_DEEP].sum()), "capped": int(params[:, k.P_CAP].sum())}
 
-
     # ------------------------------------------------------- what the D-file reader asks
     #: checks of a D-file particle column beyond "positive": column → (what
     #: was expected, test of the column's values)

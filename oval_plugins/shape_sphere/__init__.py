@@ -39,7 +39,6 @@ class Sphere(ShapePlugin):
     def dfile_rows(self, data: ShapeData, positions: np.ndarray, orient: np.ndarray) -> np.ndarray:
         return np.column_stack([data.params[:, 0], positions])
 
-
     # ------------------------------------------------------- what oval pack asks
     #: pack draws no aspect ratio: the radius is the mean radius
     elongated = False
