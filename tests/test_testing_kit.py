@@ -4,7 +4,6 @@ plugin and the property."""
 
 from __future__ import annotations
 
-import math
 import sys
 import types
 
@@ -33,6 +32,7 @@ from oval_plugins.contact_linear import Linear
 from oval_plugins.contact_linear.kernels import contact_force as linear_force
 from oval_plugins.contact_linear.kernels import reset_history as linear_reset
 from oval_plugins.shape_circle import Circle
+from oval_plugins.shape_circle.kernels import pair_contact as circle_contact
 from oval_plugins.writer_bfile import BFileWriter, read_bfile
 
 
@@ -55,21 +55,13 @@ def expect_failure(check, spec, prop: str) -> CheckFailure:
 
 # ------------------------------------------------------------------ shapes
 @njit
-def _circle(params, i, j, bx, by, sign=1.0, bias=0.0, arm_fix=1.0):
-    ri = params[i, 0]
-    rj = params[j, 0]
-    reach = ri + rj
-    d2 = bx * bx + by * by
-    if d2 >= reach * reach or d2 == 0.0:
-        return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
-    d = math.sqrt(d2)
-    nx = sign * bx / d
-    ny = sign * by / d
-    overlap = reach - d + bias
-    arm_i = ri - arm_fix * 0.5 * overlap
-    arm_j = rj - arm_fix * 0.5 * overlap
-    return (True, overlap, nx, ny, 0.0, arm_i * nx, arm_i * ny, 0.0, -arm_j * nx, -arm_j * ny,
-            0.0, ri * rj / reach)  # fmt: skip
+def _circle(params, i, j, bx, by, sign=1.0, bias=0.0, arm_shift=0.0):
+    """The real circle kernel, with its normal's sign, its overlap and its arms
+    (moved by ``arm_shift`` along n) changed."""
+    r = circle_contact(params, params[:, :0], i, j, bx, by, 0.0)
+    n = (sign * r[2], sign * r[3])
+    a_i = (r[5] + arm_shift * r[2], r[6] + arm_shift * r[3])
+    return (r[0], r[1] + bias, n[0], n[1], 0.0, a_i[0], a_i[1], 0.0, r[8], r[9], 0.0, r[11])
 
 
 @njit
@@ -94,7 +86,7 @@ def _row_dependent(params, orient, i, j, bx, by, bz):
 
 @njit
 def _wrong_arms(params, orient, i, j, bx, by, bz):
-    return _circle(params, i, j, bx, by, arm_fix=0.0)
+    return _circle(params, i, j, bx, by, arm_shift=0.5 * params[i, 0])
 
 
 def circle_outline(body, k):

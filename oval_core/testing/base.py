@@ -13,7 +13,15 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
-__all__ = ["CheckFailure", "Spec", "check", "checks_for", "run_checks", "plugin_key"]
+__all__ = [
+    "CheckFailure",
+    "Spec",
+    "check",
+    "checks_for",
+    "run_checks",
+    "check_plugin",
+    "plugin_key",
+]
 
 
 class CheckFailure(AssertionError):
@@ -87,3 +95,9 @@ def run_checks(spec: Spec, only=None) -> None:
         raise failures[0]
     if failures:
         raise AssertionError("\n".join(str(f) for f in failures))
+
+
+def check_plugin(plugin, spec_class: type, spec: dict) -> None:
+    """:func:`run_checks` on ``plugin`` (a spec already, or wrapped in
+    ``spec_class`` with the keywords ``spec``)."""
+    run_checks(plugin if isinstance(plugin, spec_class) else spec_class(plugin, **spec))

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from oval_core.scene import RunParameters
-from oval_core.testing.base import Spec, check
+from oval_core.testing.base import Spec, check, check_plugin
 
 __all__ = ["ContactSpec", "TwoBodies", "check_contact_plugin"]
 
@@ -193,7 +193,6 @@ def check_elastic_collision_conserves_energy(spec: ContactSpec) -> None:
             f"dissipated {bodies.visc:.3g} (damping) and {bodies.slide:.3g} "
             "(sliding) without damping or friction",
         )
-    total = [bodies.kinetic() + bodies.elastic]
     replay = TwoBodies(spec, bodies.mparams, bodies.dt, speed)
     worst = 0.0
     for _ in range(len(bodies.results) + 4):
@@ -239,66 +238,61 @@ def check_coulomb_limit(spec: ContactSpec) -> None:
     mu = 0.5
     mparams = spec.mparams(0.0, mu)
     dt = STEP_FRACTION * spec.advised_step(mparams)
-    force, reset = spec.kernels.contact_force, spec.kernels.reset_history
     hist = spec.history()
     overlap = 1e-3 * spec.radius
     slip = 2e-3 * overlap / dt  # per-step slip of 2e-3 of the overlap
     paths = [(0.0, slip, 0.0)] * 600 + [(0.0, 0.0, slip)] * 300 + [(0.0, -slip, 0.0)] * 900
     slid = False
-    for k, (vx, vy, vz) in enumerate(paths):
-        result = force(
-            overlap,
-            0.5 * spec.radius,
-            spec.mass,
-            spec.mass,
-            0.0,
-            vx,
-            vy,
-            vz,
-            1.0,
-            0.0,
-            0.0,
-            hist,
-            0,
-            dt,
-            mparams,
-        )
+    for k, vt in enumerate(paths):
+        result = _force(spec, mparams, overlap, hist, dt, vt=vt)
         fn, ft, sliding, dslide = result[0], math.hypot(*result[1:4]), int(result[4]), result[6]
         limit = mu * fn
         if ft > limit * (1.0 + 1e-9) + 1e-300:
             raise spec.fail(prop, f"step {k}: |ft| = {ft:.9g} exceeds mu fn = {limit:.9g}")
         if abs(result[1]) > 1e-12 * max(ft, 1e-300):
-            raise spec.fail(
-                prop, f"step {k}: a tangential force along the normal ({result[1]:.3g})"
-            )
+            raise spec.fail(prop, f"step {k}: a tangential force along n ({result[1]:.3g})")
         if ft >= limit * (1.0 - 1e-9) and limit > 0 and not sliding:
-            raise spec.fail(
-                prop, f"step {k}: |ft| is at the limit mu fn but the sliding flag is not set"
-            )
-        if sliding:
-            slid = True
-            # on the first straight path only: after a turn, an Iwan model's
-            # elements all slip while pointing apart, their sum a little below
-            if k < 600 and ft < limit * (1.0 - 1e-6):
-                raise spec.fail(
-                    prop, f"step {k}: sliding flag set at |ft| = {ft:.9g} below mu fn = {limit:.9g}"
-                )
+            raise spec.fail(prop, f"step {k}: |ft| is at mu fn but the sliding flag is not set")
+        # the flag below the limit, on the first straight path only: after a
+        # turn an Iwan model's elements all slip while pointing apart
+        if sliding and k < 600 and ft < limit * (1.0 - 1e-6):
+            raise spec.fail(prop, f"step {k}: sliding at |ft| = {ft:.9g} < mu fn = {limit:.9g}")
+        slid = slid or bool(sliding)
         if dslide < -1e-15 * limit * overlap:
             raise spec.fail(prop, f"step {k}: dslide = {dslide:.3g} < 0")
     if not slid:
         raise spec.fail(prop, f"{len(paths)} steps of slip of 2e-3 of the overlap never slid")
-    reset(hist, 0)
-    bodies, start, _speed_ = _collision(spec, friction=mu, oblique=2.0)
+    bodies, start, _ = _collision(spec, friction=mu, oblique=2.0)
     if bodies.slide <= 0.0:
         raise spec.fail(prop, "an oblique frictional collision dissipated nothing by sliding")
     lost = start - bodies.kinetic()
     if abs(bodies.slide + bodies.visc - lost) > 0.05 * lost:
         raise spec.fail(
             prop,
-            f"an oblique frictional collision lost {lost:.6g} of kinetic "
-            f"energy; the model reported {bodies.slide + bodies.visc:.6g} "
-            "dissipated",
+            f"an oblique frictional collision lost {lost:.6g} of kinetic energy; "
+            f"the model reported {bodies.slide + bodies.visc:.6g}",
         )
+
+
+def _force(spec: ContactSpec, mparams, overlap, hist, dt, e=0, vn=0.0, vt=(0.0, 0.0, 0.0)):
+    """``contact_force`` for a contact along x between two of the spec's bodies."""
+    return spec.kernels.contact_force(
+        overlap,
+        0.5 * spec.radius,
+        spec.mass,
+        spec.mass,
+        vn,
+        vt[0],
+        vt[1],
+        vt[2],
+        1.0,
+        0.0,
+        0.0,
+        hist,
+        e,
+        dt,
+        mparams,
+    )
 
 
 @check("contact")
@@ -308,60 +302,24 @@ def check_history_reset(spec: ContactSpec) -> None:
     prop = "history reset"
     mparams = spec.mparams(0.0, 0.5)
     dt = STEP_FRACTION * spec.advised_step(mparams)
-    force, reset = spec.kernels.contact_force, spec.kernels.reset_history
     hist = spec.history(3)
     overlap = 1e-3 * spec.radius
-    slip = 2e-3 * overlap / dt
+    slip = (0.0, 2e-3 * overlap / dt, 0.0)
     for e in range(3):
         for _ in range(50):
-            force(
-                overlap,
-                0.5 * spec.radius,
-                spec.mass,
-                spec.mass,
-                0.0,
-                0.0,
-                slip,
-                0.0,
-                1.0,
-                0.0,
-                0.0,
-                hist,
-                e,
-                dt,
-                mparams,
-            )
+            _force(spec, mparams, overlap, hist, dt, e, vt=slip)
     size = int(spec.plugin.history_size)
     if not np.any(hist[1, :size] != 0.0):
         raise spec.fail(prop, "50 steps of tangential slip left the history row empty")
     before = hist.copy()
-    reset(hist, 1)
+    spec.kernels.reset_history(hist, 1)
     if np.any(hist[1, :size] != 0.0):
         raise spec.fail(prop, f"reset_history left row 1 as {hist[1, :size].tolist()}")
     if not (np.array_equal(hist[0], before[0]) and np.array_equal(hist[2], before[2])):
         raise spec.fail(prop, "reset_history(hist, 1) changed other rows")
-    result = force(
-        overlap,
-        0.5 * spec.radius,
-        spec.mass,
-        spec.mass,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        1.0,
-        0.0,
-        0.0,
-        hist,
-        1,
-        dt,
-        mparams,
-    )
-    if math.hypot(*result[1:4]) != 0.0:
-        raise spec.fail(
-            prop,
-            f"a re-formed contact starts with a tangential force {math.hypot(*result[1:4]):.3g}",
-        )
+    ft = math.hypot(*_force(spec, mparams, overlap, hist, dt, 1)[1:4])
+    if ft != 0.0:
+        raise spec.fail(prop, f"a re-formed contact starts with a tangential force {ft:.3g}")
 
 
 @check("contact")
@@ -370,30 +328,9 @@ def check_force_continuity(spec: ContactSpec) -> None:
     (no jump where the core starts and stops calling the model)."""
     prop = "force continuity at zero overlap"
     mparams = spec.mparams(0.0, 0.5)
-    force = spec.kernels.contact_force
     dt = STEP_FRACTION * spec.advised_step(mparams)
-
-    def at(overlap):
-        return force(
-            overlap,
-            0.5 * spec.radius,
-            spec.mass,
-            spec.mass,
-            0.0,
-            0.0,
-            0.0,
-            0.0,
-            1.0,
-            0.0,
-            0.0,
-            spec.history(),
-            0,
-            dt,
-            mparams,
-        )
-
-    ref = at(1e-3 * spec.radius)
-    tiny = at(1e-12 * spec.radius)
+    ref = _force(spec, mparams, 1e-3 * spec.radius, spec.history(), dt)
+    tiny = _force(spec, mparams, 1e-12 * spec.radius, spec.history(), dt)
     if not ref[0] > 0.0:
         raise spec.fail(prop, f"no normal force ({ref[0]!r}) at an overlap of 1e-3 R")
     if abs(tiny[0]) > 1e-6 * ref[0]:
@@ -412,23 +349,19 @@ def check_stiffness(spec: ContactSpec) -> None:
     dfn/dδ, and the plugin's ``stiffness`` agrees with the kernel's kn."""
     prop = "stiffness"
     mparams = spec.mparams(0.0, 0.5)
-    force = spec.kernels.contact_force
     dt = STEP_FRACTION * spec.advised_step(mparams)
     rcurv = 0.5 * spec.radius
     for overlap in np.geomspace(1e-5, 1e-2, 7) * spec.radius:
-        args = (rcurv, spec.mass, spec.mass, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0)
-        result = force(overlap, *args, spec.history(), 0, dt, mparams)
+        result = _force(spec, mparams, overlap, spec.history(), dt)
         kn, kt = float(result[8]), float(result[9])
         if not (kn >= 0.0 and kt >= 0.0):
             raise spec.fail(prop, f"kn = {kn!r}, kt = {kt!r} at overlap {overlap:.3g}")
         step = 1e-6 * overlap
-        up = force(overlap + step, *args, spec.history(), 0, dt, mparams)[0]
-        down = force(overlap - step, *args, spec.history(), 0, dt, mparams)[0]
+        up = _force(spec, mparams, overlap + step, spec.history(), dt)[0]
+        down = _force(spec, mparams, overlap - step, spec.history(), dt)[0]
         slope = (up - down) / (2.0 * step)
         if abs(slope - kn) > 1e-4 * abs(slope):
-            raise spec.fail(
-                prop, f"kn = {kn:.9g} at overlap {overlap:.3g}, but dfn/dδ = {slope:.9g}"
-            )
+            raise spec.fail(prop, f"kn = {kn:.9g} at overlap {overlap:.3g}, dfn/dδ = {slope:.9g}")
         given = float(spec.plugin.stiffness(mparams, overlap, rcurv))
         if not (given >= 0.0) or abs(given - kn) > 1e-9 * abs(kn):
             raise spec.fail(
@@ -471,6 +404,4 @@ def check_contact_plugin(plugin, **spec) -> None:
     """Run every contact check on ``plugin`` (keywords: those of
     :class:`ContactSpec`). Raises AssertionError naming the plugin and each
     property it lacks."""
-    from oval_core.testing.base import run_checks
-
-    run_checks(plugin if isinstance(plugin, ContactSpec) else ContactSpec(plugin, **spec))
+    check_plugin(plugin, ContactSpec, spec)

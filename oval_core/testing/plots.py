@@ -18,7 +18,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from oval_core.errors import InputError
-from oval_core.testing.base import Spec, check
+from oval_core.testing.base import Spec, check, check_plugin
 
 __all__ = ["PlotSpec", "tiny_gfiles", "render_plot", "layer_counts", "check_plot_plugin"]
 
@@ -210,6 +210,4 @@ def check_refuses_with_input_error(spec: PlotSpec) -> None:
 def check_plot_plugin(plugin, **spec) -> None:
     """Run every plot check on ``plugin`` (keywords: those of :class:`PlotSpec`).
     Raises AssertionError naming the plugin and each property it lacks."""
-    from oval_core.testing.base import run_checks
-
-    run_checks(plugin if isinstance(plugin, PlotSpec) else PlotSpec(plugin, **spec))
+    check_plugin(plugin, PlotSpec, spec)

@@ -19,7 +19,7 @@ import numpy as np
 
 from oval_core.scene import Assembly
 from oval_core.testing import outline as ref
-from oval_core.testing.base import Spec, check
+from oval_core.testing.base import Spec, check, check_plugin
 
 __all__ = [
     "ShapeSpec",
@@ -330,6 +330,18 @@ def _require_some(spec: ShapeSpec, prop: str, count: int) -> None:
         )
 
 
+def _both_touch(spec: ShapeSpec, prop: str, index: int, pose: Pose, one, two, what) -> bool:
+    """Whether both results touch; raise when one does and the other does not
+    (unless the overlap is a graze, where either answer is right)."""
+    if bool(one[0]) == bool(two[0]):
+        return bool(one[0])
+    if min(abs(one[1]), abs(two[1])) < 1e-7 * pose.scale:
+        return False
+    raise spec.fail(
+        prop, f"pose {index}: touching is {bool(one[0])} {what[0]} and {bool(two[0])} {what[1]}"
+    )
+
+
 @check("shape")
 def check_swap_symmetry(spec: ShapeSpec) -> None:
     """Swapping i and j (and reversing b) gives the same overlap and rcurv, the
@@ -338,14 +350,7 @@ def check_swap_symmetry(spec: ShapeSpec) -> None:
     checked = 0
     for index, pose, one in _touching(spec):
         two = pose.contact(spec.plugin, 1, 0, -pose.b)
-        if bool(one[0]) != bool(two[0]):
-            if abs(one[1] - two[1]) < 1e-9 * pose.scale:
-                continue  # grazing
-            raise spec.fail(
-                prop,
-                f"pose {index}: touching is {bool(one[0])} as (i, j) and {bool(two[0])} as (j, i)",
-            )
-        if not one[0]:
+        if not _both_touch(spec, prop, index, pose, one, two, ("as (i, j)", "as (j, i)")):
             continue
         checked += 1
         tol = 1e-9 * max(1.0, pose.scale)
@@ -391,15 +396,7 @@ def check_rigid_motion_invariance(spec: ShapeSpec) -> None:
         offset[:dim] = rng.uniform(-1e3, 1e3, dim)
         b = (offset + rot @ pose.b) - offset
         two = pose.contact(spec.plugin, b=b, orient=orient, params=pose.params.copy())
-        if bool(one[0]) != bool(two[0]):
-            if min(abs(one[1]), abs(two[1])) < 1e-7 * pose.scale:
-                continue
-            raise spec.fail(
-                prop,
-                f"pose {index}: touching is {bool(one[0])} before and "
-                f"{bool(two[0])} after a rigid motion",
-            )
-        if not one[0]:
+        if not _both_touch(spec, prop, index, pose, one, two, ("before", "after a motion")):
             continue
         checked += 1
         tol = 1e-8 * max(1.0, pose.scale)
@@ -444,15 +441,7 @@ def check_periodic_image_invariance(spec: ShapeSpec) -> None:
             raise spec.fail(
                 prop, f"pose {index}: the same call gave {_fmt(one)} and then {_fmt(three)}"
             )
-        if bool(one[0]) != bool(two[0]):
-            if min(abs(one[1]), abs(two[1])) < 1e-7 * pose.scale:
-                continue
-            raise spec.fail(
-                prop,
-                f"pose {index}: touching is {bool(one[0])} for one image and "
-                f"{bool(two[0])} for another",
-            )
-        if not one[0]:
+        if not _both_touch(spec, prop, index, pose, one, two, ("for one image", "another")):
             continue
         checked += 1
         if not _same(one[1:], two[1:], 1e-9 * max(1.0, float(np.abs(b).max()))):
@@ -603,6 +592,4 @@ def check_shape_plugin(plugin, **spec) -> None:
     """Run every shape check on ``plugin`` (keywords: those of :class:`ShapeSpec`,
     ``sample`` and ``outline``/``support`` at least). Raises AssertionError
     naming the plugin and each property it lacks."""
-    from oval_core.testing.base import run_checks
-
-    run_checks(plugin if isinstance(plugin, ShapeSpec) else ShapeSpec(plugin, **spec))
+    check_plugin(plugin, ShapeSpec, spec)

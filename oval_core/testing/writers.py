@@ -21,7 +21,7 @@ from oval_core.errors import SimulationError
 from oval_core.hookspecs import hookimpl
 from oval_core.run import Run
 from oval_core.scene import Assembly, RunParameters, Scene, Segment
-from oval_core.testing.base import Spec, check
+from oval_core.testing.base import Spec, check, check_plugin
 
 __all__ = ["WriterSpec", "tiny_scene", "run_with_writer", "check_writer_plugin"]
 
@@ -291,6 +291,4 @@ def check_survives_error_stop(spec: WriterSpec) -> None:
 def check_writer_plugin(plugin, **spec) -> None:
     """Run every writer check on ``plugin`` (keywords: those of :class:`WriterSpec`).
     Raises AssertionError naming the plugin and each property it lacks."""
-    from oval_core.testing.base import run_checks
-
-    run_checks(plugin if isinstance(plugin, WriterSpec) else WriterSpec(plugin, **spec))
+    check_plugin(plugin, WriterSpec, spec)
