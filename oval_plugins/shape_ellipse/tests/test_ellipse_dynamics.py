@@ -7,9 +7,7 @@ import numpy as np
 import pytest
 from ellipse_helpers import ellipses, scene
 
-from oval_core.hookspecs import hookimpl
-from oval_core.run import Run
-from oval_core.scene import Segment
+from oval_core.api import Run, Segment, hookimpl
 from oval_plugins.shape_ellipse import Ellipse
 
 

@@ -7,10 +7,7 @@ import numpy as np
 import pytest
 from oval_helpers import ovals, reference_startfile, scene
 
-from oval_core.formats.dfile import read_dfile
-from oval_core.hookspecs import hookimpl
-from oval_core.run import Run
-from oval_core.scene import Segment
+from oval_core.api import Run, Segment, hookimpl, read_dfile
 
 
 def fixed(steps, dt):

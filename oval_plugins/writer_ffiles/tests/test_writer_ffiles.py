@@ -10,11 +10,19 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from oval_core import analysis
-from oval_core.formats.dfile import read_dfile
-from oval_core.hookspecs import hookimpl
-from oval_core.run import Run
-from oval_core.scene import RunParameters, Scene, Segment
+from oval_core.api import (
+    IN_GRAPH,
+    Run,
+    RunParameters,
+    Scene,
+    Segment,
+    contact_table,
+    fabric,
+    hookimpl,
+    particle_graph,
+    quaternion_rotation_vector,
+    read_dfile,
+)
 from oval_core.testing import WriterSpec, parametrize_with_checks
 from oval_plugins.writer_ffiles import (
     FA_LAYOUT,
@@ -103,11 +111,11 @@ class Capture:
 
     @hookimpl
     def oval_segment_start(self, run, segment, index):
-        table = analysis.contact_table(run)
+        table = contact_table(run)
         self.states[index] = {
             "table": table,
-            "graph": analysis.particle_graph(run) if run.dim == 2 else None,
-            "fabric": analysis.fabric(table, run.n, run.dim),
+            "graph": particle_graph(run) if run.dim == 2 else None,
+            "fabric": fabric(table, run.n, run.dim),
             "pos": run.pos.copy(),
             "orient": run.orient.copy(),
             "radius": run.radius.copy(),
@@ -266,7 +274,7 @@ def test_fb_round_trip(circles):
         np.testing.assert_allclose(fb["theta"], state["orient"][:, 0], rtol=1e-9, atol=1e-300)
         graph = state["graph"]
         np.testing.assert_array_equal(fb["hv"], graph.hv_rows())
-        assert np.all((fb["hv"] == 0) == (graph.excluded != analysis.IN_GRAPH))
+        assert np.all((fb["hv"] == 0) == (graph.excluded != IN_GRAPH))
 
 
 def test_fc_round_trip(circles):
@@ -356,7 +364,7 @@ def test_tstar_column_from_the_contact_plugin(tmp_path, monkeypatch):
     assert paths["Fc"].name == "Fc007test"
     lines = check_columns(paths["Fc"], FC_2D + (TSTAR,))
     fc = read_fc(paths["Fc"])
-    entry = analysis.contact_table(run)["entry"]
+    entry = contact_table(run)["entry"]
     np.testing.assert_allclose(fc["Tstar"], entry * 1e-3, rtol=1e-5)
     assert len(lines[0]) == 156
 
@@ -376,7 +384,7 @@ def test_3d_files(spheres):
     fb = read_fb(out / "Fb001test")
     np.testing.assert_allclose(fb["radius"], state["radius"], rtol=1e-9)
     np.testing.assert_allclose(fb["x"], state["pos"], rtol=1e-9)
-    theta = analysis.quaternion_rotation_vector(state["orient"])
+    theta = quaternion_rotation_vector(state["orient"])
     np.testing.assert_allclose(fb["theta"], theta, rtol=1e-9, atol=1e-300)
     fc = read_fc(out / "Fc001test")
     table = state["table"]

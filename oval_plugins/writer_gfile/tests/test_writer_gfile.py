@@ -8,11 +8,17 @@ import h5py
 import numpy as np
 import pytest
 
-from oval_core import analysis
-from oval_core.formats.dfile import read_dfile
-from oval_core.hookspecs import hookimpl
-from oval_core.run import Run
-from oval_core.scene import RunParameters, Scene, Segment
+from oval_core.api import (
+    Graph,
+    Run,
+    RunParameters,
+    Scene,
+    Segment,
+    contact_table,
+    hookimpl,
+    particle_graph,
+    read_dfile,
+)
 from oval_core.testing import WriterSpec, parametrize_with_checks
 from oval_plugins.writer_gfile import GFILE_FORMAT, gfile_name, read_gfile, write_gfile
 from oval_plugins.writer_gfile import plugin as gfile_plugin
@@ -42,7 +48,7 @@ class Capture:
     @hookimpl
     def oval_segment_start(self, run, segment, index):
         self.states[index] = {
-            "table": analysis.contact_table(run),
+            "table": contact_table(run),
             "pos": run.pos.copy(),
             "orient": run.orient.copy(),
             "vel": run.vel.copy(),
@@ -51,7 +57,7 @@ class Capture:
             "acc": run.acc.copy(),
             "hist": run.hist.copy(),
             "d50": run.d50(),
-            "graph": analysis.particle_graph(run) if run.dim == 2 else None,
+            "graph": particle_graph(run) if run.dim == 2 else None,
         }
 
 
@@ -104,7 +110,7 @@ def test_gfile_round_trip(circles):
         np.testing.assert_array_equal(data["cell"]["H"], state["F"] @ run.H0)
         np.testing.assert_array_equal(data["energy"]["acc"], state["acc"])
         assert data["energy"]["slidet"] == pytest.approx(state["acc"][2] / run.V0)
-        graph = analysis.Graph.from_arrays(data["graph"])
+        graph = Graph.from_arrays(data["graph"])
         assert graph.euler_characteristic() == 0
         np.testing.assert_array_equal(graph.f1, state["graph"].f1)
         np.testing.assert_array_equal(graph.p2, state["graph"].p2)

@@ -10,11 +10,18 @@ import h5py
 import numpy as np
 import pytest
 
-from oval_core import analysis
-from oval_core.formats.dfile import read_dfile
-from oval_core.hookspecs import hookimpl
-from oval_core.run import Run
-from oval_core.scene import RunParameters, Scene, Segment
+from oval_core.api import (
+    Graph,
+    Run,
+    RunParameters,
+    Scene,
+    Segment,
+    afile_extra,
+    contact_table,
+    fabric_labels,
+    hookimpl,
+    read_dfile,
+)
 from oval_core.testing import WriterSpec, parametrize_with_checks
 from oval_plugins.writer_hdf5 import ARCHIVE_FORMAT, HDF5Writer, archive_path, read_archive
 from oval_plugins.writer_hdf5 import plugin as hdf5_plugin
@@ -48,13 +55,13 @@ class Capture:
 
     @hookimpl(tryfirst=True)
     def oval_output(self, run, record):
-        record["extra"] = analysis.afile_extra(run)
+        record["extra"] = afile_extra(run)
         self.records.append({k: (np.copy(v) if isinstance(v, np.ndarray) else v)
                              for k, v in record.items()})  # fmt: skip
 
     @hookimpl
     def oval_segment_start(self, run, segment, index):
-        self.starts[index] = {"pos": run.pos.copy(), "fn": analysis.contact_table(run)["fn"]}
+        self.starts[index] = {"pos": run.pos.copy(), "fn": contact_table(run)["fn"]}
 
 
 SEGMENTS = [
@@ -94,7 +101,7 @@ def test_macro_time_series_round_trip(archive):
         assert macro[key].shape == (len(records), 3, 3)
         np.testing.assert_array_equal(macro[key], np.array([r[key] for r in records]))
     extra = macro["extra"]
-    assert set(extra) == set(analysis.fabric_labels(2))
+    assert set(extra) == set(fabric_labels(2))
     np.testing.assert_array_equal(extra["F(1,1)"], [r["extra"]["F(1,1)"] for r in records])
     np.testing.assert_array_equal(extra["faces"], [r["extra"]["faces"] for r in records])
 
@@ -130,7 +137,7 @@ def test_snapshots(archive):
             np.testing.assert_array_equal(snap["contacts"]["fn"], start["fn"])
         record = snap["attrs"]["record"]
         assert snap["attrs"]["timer"] == data["macro"]["timer"][record]
-        assert analysis.Graph.from_arrays(snap["graph"]).euler_characteristic() == 0
+        assert Graph.from_arrays(snap["graph"]).euler_characteristic() == 0
 
 
 def test_each_record_is_on_disk_before_the_run_ends(tmp_path):
