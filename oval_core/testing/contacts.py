@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from oval_core.scene import RunParameters
+from oval_core.api import RunParameters
 from oval_core.testing.base import Spec, check, check_plugin
 
 __all__ = ["ContactSpec", "TwoBodies", "check_contact_plugin"]

@@ -17,7 +17,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
-from oval_core.errors import InputError
+from oval_core.api import InputError
 from oval_core.testing.base import Spec, check, check_plugin
 
 __all__ = ["PlotSpec", "tiny_gfiles", "render_plot", "layer_counts", "check_plot_plugin"]
@@ -64,7 +64,7 @@ _CACHE: dict[str, list[Path]] = {}
 def tiny_gfiles(folder: str | Path | None = None) -> list[Path]:
     """Three G-files (segments 1–3, in order) of a tiny compression of 36
     circles; made once per process (or once in ``folder``)."""
-    from oval_core.run import Run
+    from oval_core.api import Run
     from oval_core.testing.writers import tiny_scene
 
     if folder is None:

@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from oval_core.scene import Assembly
+from oval_core.api import Assembly
 from oval_core.testing import outline as ref
 from oval_core.testing.base import Spec, check, check_plugin
 

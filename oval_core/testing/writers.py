@@ -17,10 +17,15 @@ from pathlib import Path
 
 import numpy as np
 
-from oval_core.errors import SimulationError
-from oval_core.hookspecs import hookimpl
-from oval_core.run import Run
-from oval_core.scene import Assembly, RunParameters, Scene, Segment
+from oval_core.api import (
+    Assembly,
+    Run,
+    RunParameters,
+    Scene,
+    Segment,
+    SimulationError,
+    hookimpl,
+)
 from oval_core.testing.base import Spec, check, check_plugin
 
 __all__ = ["WriterSpec", "tiny_scene", "run_with_writer", "check_writer_plugin"]
