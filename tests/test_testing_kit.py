@@ -373,3 +373,12 @@ def test_parametrize_ids_and_marks():
 def test_a_shape_needs_a_spec():
     with pytest.raises(TypeError, match="ShapeSpec"):
         parametrize_with_checks([Circle()])
+
+
+def test_the_one_call_checks_pass_real_plugins():
+    from oval_core.testing import check_contact_plugin, check_shape_plugin, check_writer_plugin
+
+    check_contact_plugin(Linear())
+    check_writer_plugin(BFileWriter(), files=("B*",), read=read_bfile)
+    spec = circle_spec(Circle())
+    check_shape_plugin(Circle(), sample=spec.sample, outline=spec.outline, pairs=2)

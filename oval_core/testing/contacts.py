@@ -173,6 +173,18 @@ def _collision(spec: ContactSpec, damping=0.0, friction=0.0, oblique=0.0, fracti
     return bodies, start, speed
 
 
+def _require_balance(spec: ContactSpec, prop: str, bodies: TwoBodies, start: float, what: str):
+    """The kinetic energy a collision lost is what the model reported dissipated (5 %)."""
+    lost = start - bodies.kinetic()
+    reported = bodies.visc + bodies.slide
+    if abs(reported - lost) > 0.05 * lost + 1e-12 * start:
+        raise spec.fail(
+            prop,
+            f"{what} lost {lost:.6g} of kinetic energy; the model reported "
+            f"{reported:.6g} dissipated",
+        )
+
+
 @check("contact")
 def check_elastic_collision_conserves_energy(spec: ContactSpec) -> None:
     """An undamped, frictionless head-on collision rebounds with restitution 1
@@ -219,13 +231,7 @@ def check_damping_dissipates(spec: ContactSpec) -> None:
     negative = [r[7] for r in bodies.results if r[7] < -1e-15 * start]
     if negative:
         raise spec.fail(prop, f"dvisc negative in {len(negative)} steps (e.g. {negative[0]:.3g})")
-    lost = start - bodies.kinetic()
-    if abs(bodies.visc + bodies.slide - lost) > 0.05 * lost + 1e-12 * start:
-        raise spec.fail(
-            prop,
-            f"the collision lost {lost:.6g} of kinetic energy; the model "
-            f"reported {bodies.visc + bodies.slide:.6g} dissipated",
-        )
+    _require_balance(spec, prop, bodies, start, "a damped head-on collision")
 
 
 @check("contact")
@@ -265,13 +271,7 @@ def check_coulomb_limit(spec: ContactSpec) -> None:
     bodies, start, _ = _collision(spec, friction=mu, oblique=2.0)
     if bodies.slide <= 0.0:
         raise spec.fail(prop, "an oblique frictional collision dissipated nothing by sliding")
-    lost = start - bodies.kinetic()
-    if abs(bodies.slide + bodies.visc - lost) > 0.05 * lost:
-        raise spec.fail(
-            prop,
-            f"an oblique frictional collision lost {lost:.6g} of kinetic energy; "
-            f"the model reported {bodies.slide + bodies.visc:.6g}",
-        )
+    _require_balance(spec, prop, bodies, start, "an oblique frictional collision")
 
 
 def _force(spec: ContactSpec, mparams, overlap, hist, dt, e=0, vn=0.0, vt=(0.0, 0.0, 0.0)):
