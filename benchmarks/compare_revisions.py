@@ -50,10 +50,11 @@ except ImportError:
 path, steps = sys.argv[1], int(sys.argv[2])
 Run(benchmark_scene(path, 2), out_dir=sys.argv[3]).run()  # compile or load the kernel
 run = Run(benchmark_scene(path, steps), out_dir=sys.argv[3])
-started = time.perf_counter()
+started, cpu = time.perf_counter(), time.process_time()
 run.run()
-wall = time.perf_counter() - started
-print(json.dumps({"rate": run.n * run.step_count / wall}))  # algori = 1: a step per cycle
+wall, cpu = time.perf_counter() - started, time.process_time() - cpu
+work = run.n * run.step_count  # algori = 1: a step per cycle
+print(json.dumps({"rate": work / wall, "cpu_rate": work / cpu}))
 """
 
 RUN = """
@@ -67,8 +68,9 @@ except SystemExit:
 """
 
 
-def measure(tree: Path, cache: Path, work: tuple, out: Path) -> float:
-    """Particle-steps per second of one piece of work in one tree."""
+def measure(tree: Path, cache: Path, work: tuple, out: Path, cpu: bool) -> float:
+    """Particle-steps per second of one piece of work in one tree (per second
+    of the process's CPU time with ``cpu``, for --bench work)."""
     env = dict(os.environ, PYTHONPATH=str(tree), OVAL_CACHE_DIR=str(cache), NUMBA_NUM_THREADS="1")
     if work[0] == "bench":
         code, args = BENCH, [work[1], str(work[2])]
@@ -81,7 +83,7 @@ def measure(tree: Path, cache: Path, work: tuple, out: Path) -> float:
     if work[0] == "bench":
         for line in result.stdout.splitlines():
             if line.startswith("{"):
-                return float(json.loads(line)["rate"])
+                return float(json.loads(line)["cpu_rate" if cpu else "rate"])
     else:
         # the run-end block of the screen writer: "Particle-steps per second = 1.2345E+07"
         for line in result.stdout.splitlines():
@@ -99,6 +101,11 @@ def main(argv=None) -> int:
     parser.add_argument("--run", action="append", nargs=2, default=[], metavar=("RUNFILE", "START"))
     parser.add_argument("--steps", type=int, default=5000, help="steps of each --bench work")
     parser.add_argument("--rounds", type=int, default=3)
+    parser.add_argument(
+        "--cpu",
+        action="store_true",
+        help="rate per second of CPU time (steadier on a busy machine)",
+    )
     args = parser.parse_args(argv)
     work = [("bench", str(resolve_dfile(name)), args.steps) for name in args.bench]
     work += [("run", str(Path(r).resolve()), str(resolve_dfile(s))) for r, s in args.run]
@@ -115,13 +122,13 @@ def main(argv=None) -> int:
                 for label, tree in trees.items():  # a first round compiles the kernels
                     out = Path(tmp) / f"out-{label}"
                     out.mkdir(exist_ok=True)
-                    measure(tree, Path(tmp) / f"cache-{label}", item, out)
+                    measure(tree, Path(tmp) / f"cache-{label}", item, out, args.cpu)
                 for _ in range(args.rounds):
                     for label, tree in trees.items():
                         out = Path(tmp) / f"out-{label}"
                         out.mkdir(exist_ok=True)
                         cache = Path(tmp) / f"cache-{label}"
-                        rates[label].append(measure(tree, cache, item, out))
+                        rates[label].append(measure(tree, cache, item, out, args.cpu))
                 medians = {k: statistics.median(v) for k, v in rates.items()}
                 print(json.dumps({
                     "work": item[0], "file": Path(item[-2] if item[0] == "run" else item[1]).name,

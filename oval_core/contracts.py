@@ -48,10 +48,11 @@ vty, vtz, nx, ny, nz, hist, e, dt, mparams)``
     the contact-damping force (for chi3). ``reset_history(hist, e)`` clears
     a row when a contact opens.
 
-Boundary — ``branch_vector(pos, i, j, kx, ky, kz, hcell)`` and
+Boundary — ``branch_vector(dx, dy, dz, kx, ky, kz, hcell, dim)`` and
 ``boundary_interactions(particles, cell, bparams, dt, record)``
-    ``hcell`` is the present cell matrix H = F·H0 as a 9-tuple (row by
-    row), ``k`` the candidate's integer image shift; returns the branch
+    ``d`` is x_j − x_i, ``k`` the candidate's integer image shift, ``hcell``
+    the present cell matrix H = F·H0 as a 9-tuple (row by row) and ``dim``
+    the scene's dimension (a compile-time constant); returns the branch
     vector ``(bx, by, bz)`` from i to that image of j. The second adds the
     boundary's forces and torques to ``particles.force``/``torque`` and its
     part of the stress to ``cell.stress`` (not yet divided by the volume);

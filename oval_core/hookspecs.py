@@ -11,7 +11,11 @@ This module is the table of contents of the framework. A run goes:
    accuracy indicators), also when the run stopped on an error.
 
 Nothing per contact or per particle crosses into Python: the time step runs
-in one composed numba kernel (:mod:`oval_core.compose`). ``oval_after_step``
+in one composed numba kernel (:mod:`oval_core.compose`), a fixed sequence of
+stages — pair contacts, boundary interactions, body forces, control,
+integration, accounting — each of which the manual documents variants of
+filled by the numba functions of the plugin the scene selected (their
+contracts: :mod:`oval_core.contracts`; the tour: ``docs/architecture.md``). ``oval_after_step``
 is the one exception a plugin can opt into; when any loaded plugin implements
 it, the loop hands control back to Python after every step, which is slow and
 meant for debugging and teaching.

@@ -40,10 +40,8 @@ def cell_rate(stress, stiff, F, Fdot, mask, rate, target, cparams, dt, dim):
 
 
 @njit(cache=True, inline="always")
-def branch_vector(pos, i, j, kx, ky, kz, hcell, dim):
-    bx = pos[j, 0] - pos[i, 0] + hcell[0] * kx + hcell[1] * ky
-    by = pos[j, 1] - pos[i, 1] + hcell[3] * kx + hcell[4] * ky
-    return bx, by, 0.0
+def branch_vector(dx, dy, dz, kx, ky, kz, hcell, dim):
+    return dx + hcell[0] * kx + hcell[1] * ky, dy + hcell[3] * kx + hcell[4] * ky, 0.0
 
 
 @njit(cache=True)

@@ -8,7 +8,7 @@ the composed module's names are always defined.
 from numba import njit
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def body_forces(particles, cell, fparams, dt):
     """No body force."""
     return 0.0

@@ -158,17 +158,16 @@ def relative_velocity(vel, omega, i, j, bx, by, bz, lg, aix, aiy, aiz, ajx, ajy,
     return vx, vy, 0.0
 
 
-@njit(cache=True, fastmath=FAST, inline="always")
+@njit(cache=True, fastmath=FAST)
 def open_contact(contacts, e, dissipation):
     """A contact that opened loses its history and its recorded forces."""
-    if contacts.cflag[e] != 0:
-        reset_history(contacts.hist, e)
-        contacts.hist[e, dissipation] = 0.0
-        contacts.cflag[e] = 0
-        contacts.cfn[e] = 0.0
-        contacts.cft[e, 0] = 0.0
-        contacts.cft[e, 1] = 0.0
-        contacts.cft[e, 2] = 0.0
+    reset_history(contacts.hist, e)
+    contacts.hist[e, dissipation] = 0.0
+    contacts.cflag[e] = 0
+    contacts.cfn[e] = 0.0
+    contacts.cft[e, 0] = 0.0
+    contacts.cft[e, 1] = 0.0
+    contacts.cft[e, 2] = 0.0
 
 
 @njit(cache=True, fastmath=FAST)
@@ -202,14 +201,19 @@ def pair_contacts(state, L, need_stiff, need_balance, record):
     max_overlap_ratio = 0.0
     worst = -1
     for i in range(pos.shape[0]):
+        xi0, xi1, xi2 = pos[i, 0], pos[i, 1], pos[i, 2]
         for e in range(start[i], start[i + 1]):
             j = nb_j[e]
-            bx, by, bz = branch_vector(pos, i, j, nb_k[e, 0], nb_k[e, 1], nb_k[e, 2], hcell, DIM)
+            bx, by, bz = branch_vector(
+                pos[j, 0] - xi0, pos[j, 1] - xi1, pos[j, 2] - xi2,
+                nb_k[e, 0], nb_k[e, 1], nb_k[e, 2], hcell, DIM,
+            )  # fmt: skip
             touching, overlap, nx, ny, nz, aix, aiy, aiz, ajx, ajy, ajz, rcurv = pair_contact(
                 params, orient, i, j, bx, by, bz
             )
             if not touching:
-                open_contact(c, e, dissipation)
+                if cflag[e] != 0:
+                    open_contact(c, e, dissipation)
                 continue
             vx, vy, vz = relative_velocity(
                 vel, omega, i, j, bx, by, bz, lg, aix, aiy, aiz, ajx, ajy, ajz
