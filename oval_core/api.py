@@ -62,7 +62,7 @@ __all__ = [
     "KSHAPE_PLUGINS", "Assembly", "RunParameters", "Scene", "Segment",
 ]  # fmt: skip
 
-#: the names loaded on first use: module → names (a name "" is the module itself)
+#: the names loaded on first use: module → names
 _LAZY_MODULES = {
     "oval_core.run": ["Run"],
     "oval_core.registry": ["Registry", "find_plugins"],

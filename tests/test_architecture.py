@@ -245,3 +245,13 @@ def test_the_checker_catches_a_broken_rule(relpath, source, expected):
 ])  # fmt: skip
 def test_the_checker_lets_the_rules_be(relpath, source):
     assert violations(relpath, source) == []
+
+
+def test_every_name_of_the_api_resolves():
+    """``oval_core.api.__all__`` promises only names that exist (the lazy ones included)."""
+    import oval_core
+    from oval_core import api
+
+    missing = [name for name in api.__all__ if not hasattr(api, name)]
+    assert not missing
+    assert oval_core.Run is api.Run and oval_core.PlotType is api.PlotType
