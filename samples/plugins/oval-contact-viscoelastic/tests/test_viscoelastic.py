@@ -4,15 +4,23 @@ distribution is installed, so oval finds its entry point) a head-on impact."""
 
 from __future__ import annotations
 
+import importlib.util
 import math
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 from oval_core.api import PluginError, RunParameters
 from oval_core.testing import ContactSpec, parametrize_with_checks
 
-from oval_contact_viscoelastic import plugin
-from oval_contact_viscoelastic.kernels import contact_force, reset_history
+if importlib.util.find_spec("oval_contact_viscoelastic") is None:
+    # collected from a plain checkout beside other folders (pytest then reads
+    # the enclosing project's settings, not this distribution's pythonpath)
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from oval_contact_viscoelastic import plugin  # noqa: E402
+from oval_contact_viscoelastic.kernels import contact_force, reset_history  # noqa: E402
 
 M = 2.0  # mass of each particle: m_eff = 1
 
