@@ -16,7 +16,7 @@ from oval_core import __version__
 from oval_core.errors import InputError, PluginError, user_errors
 
 #: kinds a --with option replaces (the others add to the scene's list)
-SINGLE_KINDS = ("shape", "contact", "boundary", "control")
+SINGLE_KINDS = ("shape", "contact", "boundary", "control", "body")
 
 
 @click.group()

@@ -183,3 +183,20 @@ def test_kernel_state_lists_each_array_once():
     assert all(isinstance(a, np.ndarray) for a in arrays)
     assert len({id(a) for a in arrays}) == len(arrays)
     assert state.particles.pos is run.pos and state.contacts.hist is run.hist
+
+
+def test_a_body_force_is_selected_by_toml_and_by_with(tmp_path):
+    from oval_core.cli import apply_with
+    from oval_core.formats.dfile import write_dfile
+    from oval_core.formats.toml_scene import read_scene_toml, write_scene_toml
+
+    write_dfile(tmp_path / "Dtwo", two_disks())
+    sc = scene(two_disks(), [fixed(2, 0.01, ipts=2)], dt=0.01)
+    sc.startfile = str(tmp_path / "Dtwo")
+    sc.plugins["body"] = "push"
+    write_scene_toml(sc, tmp_path / "scene.toml")
+    assert 'body = "push"' in (tmp_path / "scene.toml").read_text()
+    assert read_scene_toml(tmp_path / "scene.toml").plugins["body"] == "push"
+    del sc.plugins["body"]
+    apply_with(sc, ["body.gravity"])
+    assert sc.plugins["body"] == "gravity"

@@ -10,6 +10,7 @@ A scene file::
     contact = "linear"                    # default: from params.imodel
     boundary = "periodic"
     control = "servo"
+    # body = "..."                        # a body-force plugin; none by default
     writers = ["afile", "bfile", "screen"]
 
     [params]                              # RunParameters fields; defaults for the rest
@@ -54,7 +55,7 @@ from oval_core.scene import RunParameters, Scene, Segment
 __all__ = ["read_scene_toml", "write_scene_toml", "format_scene_toml"]
 
 _TOP_KEYS = ("name", "startfile", "plugins", "params", "segment", "plugin_params")
-_PLUGIN_KEYS = ("shape", "contact", "boundary", "control", "writers")
+_PLUGIN_KEYS = ("shape", "contact", "boundary", "control", "body", "writers")
 
 # [params] keys: RunParameters attribute → (kind, length of a list or None, manual names).
 _PARAMS: dict[str, tuple[type, int | None, tuple[str, ...]]] = {"title": (str, None, ())}
