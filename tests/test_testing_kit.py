@@ -13,8 +13,10 @@ from numba import njit
 
 from oval_core.api import InputError, PlotType, hookimpl
 from oval_core.testing import (
+    BoundarySpec,
     CheckFailure,
     ContactSpec,
+    ControlSpec,
     PlotSpec,
     ShapeSpec,
     WriterSpec,
@@ -26,6 +28,7 @@ from oval_core.testing import (
 from oval_core.testing import contacts as kit_contacts
 from oval_core.testing import plots as kit_plots
 from oval_core.testing import shapes as kit_shapes
+from oval_core.testing import stages as kit_stages
 from oval_core.testing import writers as kit_writers
 from oval_core.testing.outline import outline_from_curve
 from oval_plugins.contact_linear import Linear
@@ -330,12 +333,104 @@ def test_a_plot_that_takes_no_options_refuses_them_all():
         kit_plots._render(spec, ".", sign="positive")
 
 
+# ---------------------------------------------------- control and boundary
+@njit
+def _servo_like(stress, stiff, F, Fdot, mask, rate, target, cparams, dt, dim, sign, gain, skip):
+    """A proportional servo with its sign, gain and the defrat of component
+    ``skip`` (not followed) as given."""
+    for a in range(3):
+        for b in range(3):
+            Fdot[a, b] = 0.0
+    psi = 0.0
+    rows = (0, 1, 2, 0, 0, 1)
+    cols = (0, 1, 2, 1, 2, 2)
+    for c in range(6):
+        r, s = rows[c], cols[c]
+        if r >= dim or s >= dim:
+            continue
+        if mask[c] == 0:
+            Fdot[r, s] = 0.0 if c == skip else rate[c]
+            continue
+        error = target[c] - stress[r, s]
+        psi += abs(error)
+        Fdot[r, s] = sign * gain * error / stiff[r, s] / dt
+    return psi
+
+
+def _control(name, sign=1.0, gain=0.5, skip=-1):
+    @njit
+    def cell_rate(stress, stiff, F, Fdot, mask, rate, target, cparams, dt, dim):
+        return _servo_like(stress, stiff, F, Fdot, mask, rate, target, cparams, dt, dim,
+                           sign, gain, skip)  # fmt: skip
+
+    plugin = types.SimpleNamespace(kind="control", name=name, needs_stiffness=True,
+                                   kernel_module=kernel_module(f"kit_control_{name}",
+                                                               cell_rate=cell_rate))  # fmt: skip
+    return ControlSpec(plugin, parameters=lambda: [0.0])
+
+
+@njit
+def _periodic(dx, dy, dz, kx, ky, kz, hcell, dim, offset, absolute):
+    if absolute:
+        kx, ky, kz = abs(kx), abs(ky), abs(kz)
+    bx = dx + hcell[0] * kx + hcell[1] * ky + offset
+    by = dy + hcell[3] * kx + hcell[4] * ky
+    bz = dz + hcell[6] * kx + hcell[7] * ky + hcell[8] * kz if dim == 3 else 0.0
+    if dim == 3:
+        bx += hcell[2] * kz
+        by += hcell[5] * kz
+    return bx, by, bz
+
+
+def _boundary(name, offset=0.0, absolute=False, push=0.0):
+    @njit
+    def branch_vector(dx, dy, dz, kx, ky, kz, hcell, dim):
+        return _periodic(dx, dy, dz, kx, ky, kz, hcell, dim, offset, absolute)
+
+    @njit
+    def boundary_interactions(particles, cell, bparams, dt, record):
+        if push == 0.0:
+            return 0
+        for i in range(particles.pos.shape[0]):
+            particles.force[i, 0] += push
+        return 1
+
+    module = kernel_module(f"kit_boundary_{name}", branch_vector=branch_vector,
+                           boundary_interactions=boundary_interactions)  # fmt: skip
+    return BoundarySpec(types.SimpleNamespace(kind="boundary", name=name, kernel_module=module))
+
+
+CONTROL_CASES = [
+    ("check_rates_followed", "rates followed", _control("ignores_defrat", skip=1)),
+    ("check_held_component_pushed_towards_target", "held component pushed towards target",
+     _control("wrong_sign", sign=-1.0)),
+    ("check_held_component_settles", "held component settles", _control("timid", gain=1e-4)),
+]  # fmt: skip
+BOUNDARY_CASES = [
+    ("check_branch_without_image", "branch without image", _boundary("offset", offset=0.25)),
+    ("check_branch_swap", "branch swap", _boundary("absolute", absolute=True)),
+    ("check_no_force_far_from_boundaries", "no force far from boundaries",
+     _boundary("pushes", push=1.0)),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(("check", "prop", "spec"), CONTROL_CASES + BOUNDARY_CASES,
+                         ids=[c[0] for c in CONTROL_CASES + BOUNDARY_CASES])  # fmt: skip
+def test_stage_checks_catch_a_broken_stage(check, prop, spec):
+    expect_failure(getattr(kit_stages, check), spec, prop)
+
+
+def test_a_right_servo_and_boundary_pass_what_the_broken_ones_fail():
+    run_checks(_control("plain"))
+    run_checks(_boundary("plain"))
+
+
 # ---------------------------------------------------------- the machinery
 def test_every_check_has_a_test_that_makes_it_fail():
-    tested = {c[0] for c in SHAPE_CASES + CONTACT_CASES + WRITER_CASES + PLOT_CASES}
-    every = {
-        f.__name__ for kind in ("shape", "contact", "writer", "plot") for f in checks_for(kind)
-    }
+    cases = SHAPE_CASES + CONTACT_CASES + WRITER_CASES + PLOT_CASES + CONTROL_CASES
+    tested = {c[0] for c in cases + BOUNDARY_CASES}
+    kinds = ("shape", "contact", "writer", "plot", "control", "boundary")
+    every = {f.__name__ for kind in kinds for f in checks_for(kind)}
     assert every == tested
 
 

@@ -15,7 +15,9 @@ plugin's kernels and methods::
 Shapes need a spec saying how to make sample bodies and where their outline
 is (:class:`ShapeSpec`); contact models may say how to set their
 parameters (:class:`ContactSpec`); writers and plots which files they write
-and how to read them back (:class:`WriterSpec`, :class:`PlotSpec`). Each
+and how to read them back (:class:`WriterSpec`, :class:`PlotSpec`);
+control and boundary plugins are checked through their stage kernels
+(:class:`ControlSpec`, :class:`BoundarySpec`). Each
 failure is a :class:`CheckFailure` naming the plugin and the property.
 :mod:`oval_core.testing.outline` is the reference geometry (sampled
 outlines, support functions) the shape checks use, for plugins' own tests too.
@@ -33,6 +35,12 @@ from oval_core.testing.shapes import (
     check_shape_plugin,
     compare_with_reference,
     shape_poses,
+)
+from oval_core.testing.stages import (
+    BoundarySpec,
+    ControlSpec,
+    check_boundary_plugin,
+    check_control_plugin,
 )
 from oval_core.testing.writers import WriterSpec, check_writer_plugin, run_with_writer, tiny_scene
 
@@ -57,6 +65,10 @@ __all__ = [
     "check_shape_plugin",
     "compare_with_reference",
     "shape_poses",
+    "BoundarySpec",
+    "ControlSpec",
+    "check_boundary_plugin",
+    "check_control_plugin",
     "WriterSpec",
     "check_writer_plugin",
     "run_with_writer",

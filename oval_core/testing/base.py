@@ -72,7 +72,7 @@ def check(kind: str) -> Callable:
 
 def checks_for(kind: str) -> list[Callable]:
     """The checks of a plugin kind (imports the module that holds them)."""
-    from oval_core.testing import contacts, plots, shapes, writers  # noqa: F401  (registers)
+    from oval_core.testing import contacts, plots, shapes, stages, writers  # noqa: F401
 
     return list(CHECKS.get(kind, []))
 

@@ -15,9 +15,11 @@ def as_spec(plugin) -> Spec:
         return plugin
     from oval_core.testing.contacts import ContactSpec
     from oval_core.testing.plots import PlotSpec
+    from oval_core.testing.stages import BoundarySpec, ControlSpec
     from oval_core.testing.writers import WriterSpec
 
-    kinds = {"contact": ContactSpec, "writer": WriterSpec, "plot": PlotSpec}
+    kinds = {"contact": ContactSpec, "writer": WriterSpec, "plot": PlotSpec,
+             "control": ControlSpec, "boundary": BoundarySpec}  # fmt: skip
     kind = getattr(plugin, "kind", None)
     if kind not in kinds:
         raise TypeError(
