@@ -76,7 +76,9 @@ cparams, dt, dim)``
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
+from types import MappingProxyType
 
 import numpy as np
 
@@ -153,6 +155,33 @@ class ShapePlugin:
         """(n, 2) half-width and height/width ratio, as Fb-files list them (§10.6.2)."""
         radius = data.params[:, 0]
         return np.column_stack([radius, np.ones_like(radius)])
+
+    # --- shape facts the applications ask for (defaults for a round shape) ---
+    #: whether the shape has an aspect ratio (``oval pack --aspect``);
+    #: None when the plugin does not say
+    elongated: bool | None = None
+    #: whether the D-file's line 4 holds a splice angle β (ovals, ovoids)
+    has_splice_angle = False
+    #: the period of the orientation angle θ (π for a body symmetric under a
+    #: half turn), or None when θ is not reduced
+    orientation_period: float | None = None
+    #: D-file column checks: column index → (what is expected, test), read
+    #: by the D-file reader beyond :meth:`validate` (ellipses: ratio ≤ 1)
+    dfile_column_checks: Mapping = MappingProxyType({})
+
+    def check_pack_aspect(self, low: float, high: float, beta: float | None) -> None:
+        """Refuse aspect ratios ``oval pack`` cannot make of this shape (the
+        oval's eq. (2) bounds); raise InputError naming ``--aspect``."""
+
+    def outline(self, columns, beta: float, scale: float) -> tuple:
+        """The body-frame outline for plots, × ``scale``: ``("circle", r)``,
+        ``("ellipse", rx, ry)`` or ``("arcs", points, radii)``; ``columns``
+        are the Fb columns (half-width, ratio). A shape that gives none is
+        drawn as its mean-radius circle."""
+        return ("circle", float(columns[0]) * scale)
+
+    # ``pack_columns(rng, mean_radius, aspect) -> (shape_params, orientations)``:
+    # a shape that defines it can be packed by ``oval pack`` (docs/plugin-guide.md)
 
 
 class ContactPlugin:

@@ -202,7 +202,8 @@ def read_scene_toml(path: str | Path) -> Scene:
     InputError
         For a missing or malformed file, an unknown key (listing the allowed
         ones), a value of the wrong type or out of range, a missing
-        startfile, or ``istart`` 2 or 3.
+        startfile, or a startfile of another kind than ``istart`` says (1 a
+        D-file, 2 an E-file, 3 a C-file).
     """
     path = Path(path)
     try:

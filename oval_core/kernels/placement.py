@@ -1,8 +1,8 @@
 """Random sequential addition of non-overlapping bounding circles (spheres) in a
 periodic box: the "gas" that ``oval pack`` compacts (manual §12, §15 B).
 
-Only :mod:`oval_core.pack` imports this module, and only when it places
-particles, so ``import oval_core.pack`` stays free of numba.
+Only :mod:`oval_core.apps.pack` imports this module, and only when it places
+particles, so ``import oval_core.apps.pack`` stays free of numba.
 """
 
 import numpy as np
