@@ -576,16 +576,11 @@ def check_options(plugin: PlotType, opts: PlotOptions, n_files: int) -> None:
         )
 
 
-def make_plot(type_name: str, gfiles, opts: PlotOptions, prefix: str | None = None,
-              fmt: str = "svg") -> Path:  # fmt: skip
-    """Make one plot; return the path written."""
+def draw_svg(plugin: PlotType, gfiles, opts: PlotOptions) -> str:
+    """The SVG text of plot type ``plugin`` (an object) drawn from ``gfiles``."""
     from oval_core.plotting import data as pd
     from oval_core.plotting import svg as ps
 
-    plugin = resolve_type(type_name)
-    if opts.config is not None and opts.config.iplast and "ielast" in plugin.options:
-        if not opts.ielast:
-            opts = replace(opts, ielast=IELAST["total"])
     if "ielast" not in plugin.options:
         opts = replace(opts, ielast=0)
     check_options(plugin, opts, len(gfiles))
@@ -599,7 +594,19 @@ def make_plot(type_name: str, gfiles, opts: PlotOptions, prefix: str | None = No
     ctx.canvas.cell_outline()
     ctx.canvas.length_scale()
     ctx.canvas.headers()
-    svg = ctx.canvas.finish()
+    return ctx.canvas.finish()
+
+
+def make_plot(type_name: str, gfiles, opts: PlotOptions, prefix: str | None = None,
+              fmt: str = "svg") -> Path:  # fmt: skip
+    """Make one plot; return the path written."""
+    plugin = resolve_type(type_name)
+    if opts.config is not None and opts.config.iplast and "ielast" in plugin.options:
+        if not opts.ielast:
+            opts = replace(opts, ielast=IELAST["total"])
+    svg = draw_svg(plugin, gfiles, opts)
+    if "ielast" not in plugin.options:
+        opts = replace(opts, ielast=0)
     out = _output_path(plugin, gfiles, opts, prefix, fmt)
     out.parent.mkdir(parents=True, exist_ok=True)
     if fmt == "svg":

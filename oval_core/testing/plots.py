@@ -14,7 +14,7 @@ import shutil
 import tempfile
 import xml.etree.ElementTree as ET
 from collections.abc import Callable
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from oval_core.api import InputError
@@ -86,26 +86,10 @@ def tiny_gfiles(folder: str | Path | None = None) -> list[Path]:
 
 def render_plot(plugin, gfiles, opts, out: str | Path) -> Path:
     """Draw ``plugin`` from ``gfiles`` with PlotOptions ``opts`` into the SVG ``out``."""
-    from oval_core.plotting import data as pd
-    from oval_core.plotting import svg as ps
-    from oval_core.plotting.framework import PlotContext, check_options, header_texts
+    from oval_core.plotting.framework import draw_svg
 
-    if "ielast" not in plugin.options:
-        opts = replace(opts, ielast=0)
-    check_options(plugin, opts, len(gfiles))
-    states = [pd.load_state(path) for path in gfiles]
-    pd.check_same_assembly(states)
-    ctx = PlotContext(plugin=plugin, states=states, opts=opts)
-    plugin.check(ctx)
-    ctx.canvas = ps.Canvas(
-        states[0], opts.layout, scale_rows=plugin.scale_rows, headers=header_texts(ctx)
-    )
-    plugin.draw(ctx)
-    ctx.canvas.cell_outline()
-    ctx.canvas.length_scale()
-    ctx.canvas.headers()
     out = Path(out)
-    out.write_text(ctx.canvas.finish(), encoding="utf-8")
+    out.write_text(draw_svg(plugin, gfiles, opts), encoding="utf-8")
     return out
 
 
