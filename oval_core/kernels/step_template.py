@@ -114,26 +114,24 @@ COMP_COL = np.array([0, 1, 2, 1, 2, 2])
 
 
 @njit(cache=True, fastmath=FAST)
-def mean_field_gradient(cell, deform):
+def mean_field_gradient(F, Fdot, deform):
     """L = Ḟ·F⁻¹ while the cell deforms, else 0."""
     if deform:
-        return matmul3(cell.Fdot, inverse3(cell.F))
+        return matmul3(Fdot, inverse3(F))
     return np.zeros((3, 3))
 
 
 @njit(cache=True, fastmath=FAST)
-def clear_forces(particles, cell, need_stiff):
-    force = particles.force
-    torque = particles.torque
+def clear_forces(force, torque, stress, stiff, need_stiff):
     for i in range(force.shape[0]):
         for d in range(3):
             force[i, d] = 0.0
             torque[i, d] = 0.0
     for a in range(3):
         for b in range(3):
-            cell.stress[a, b] = 0.0
+            stress[a, b] = 0.0
             if need_stiff:
-                cell.stiff[a, b] = 0.0
+                stiff[a, b] = 0.0
 
 
 @njit(cache=True, fastmath=FAST, inline="always")
@@ -171,29 +169,25 @@ def open_contact(contacts, e, dissipation):
 
 
 @njit(cache=True, fastmath=FAST)
-def pair_contacts(state, L, need_stiff, need_balance, record):
+def pair_contacts(p, c, cell, mparams, fpar, acc, L, need_stiff, need_balance, record):
     """Stage 1: every candidate pair — geometry, force, stress (manual
     §8.1.14–16; σ = −(1/V) Σ f ⊗ l, here not yet divided by V).
 
     Returns the index of the contact with the largest overlap beyond the
     guard (or −1) and its overlap over the smaller radius.
     """
-    p = state.particles
-    c = state.contacts
     pos, vel, omega, force, torque = p.pos, p.vel, p.omega, p.force, p.torque
     mass, radius, params, orient = p.mass, p.radius, p.params, p.orient
     start, nb_j, nb_k, hist, cflag = c.start, c.nb_j, c.nb_k, c.hist, c.cflag
-    stiff = state.cell.stiff
-    acc = state.acc
-    mparams = state.mparams
-    dt = state.fpar[F_DT]
-    H = matmul3(state.cell.F, state.cell.H0)
+    stiff = cell.stiff
+    dt = fpar[F_DT]
+    H = matmul3(cell.F, cell.H0)
     hcell = (H[0, 0], H[0, 1], H[0, 2], H[1, 0], H[1, 1], H[1, 2], H[2, 0], H[2, 1], H[2, 2])
     lg = (L[0, 0], L[0, 1], L[0, 2], L[1, 0], L[1, 1], L[1, 2], L[2, 0], L[2, 1], L[2, 2])
     # the core's own last history column: the energy this contact has
     # dissipated by sliding since it formed (for plots of dissipation)
     dissipation = hist.shape[1] - 1
-    overlap_limit = state.fpar[F_MAXOVERLAP]
+    overlap_limit = fpar[F_MAXOVERLAP]
     s00 = s01 = s02 = s10 = s11 = s12 = s20 = s21 = s22 = 0.0
     pot = slide = viscc = fsum = viscsum = oversum = 0.0
     ncontact = 0
@@ -274,7 +268,7 @@ def pair_contacts(state, L, need_stiff, need_balance, record):
             if overlap > overlap_limit * smaller and overlap / smaller > max_overlap_ratio:
                 max_overlap_ratio = overlap / smaller
                 worst = e
-    stress = state.cell.stress
+    stress = cell.stress
     stress[0, 0] += s00
     stress[0, 1] += s01
     stress[0, 2] += s02
@@ -305,33 +299,28 @@ def add_stiffness(stiff, nx, ny, nz, bx, by, bz, kn, kt):
 
 
 @njit(cache=True, fastmath=FAST)
-def add_body_forces(particles):
+def add_body_forces(force, body):
     """Stage 3, body forces: the plugin's per-particle forces join the contacts'."""
-    body = particles.body
-    force = particles.force
     for i in range(force.shape[0]):
         for d in range(DIM):
             force[i, d] += body[i, d]
 
 
 @njit(cache=True, fastmath=FAST)
-def cell_volume(cell):
+def cell_volume(F, H0):
     """Present volume of the cell (area in 2D)."""
-    H = matmul3(cell.F, cell.H0)
+    H = matmul3(F, H0)
     if DIM == 3:
         return abs(det3(H))
     return abs(H[0, 0] * H[1, 1] - H[0, 1] * H[1, 0])
 
 
 @njit(cache=True, fastmath=FAST)
-def finish_stress(state, need_stiff, integrate):
+def finish_stress(stress, stiff, F, H0, acc, need_stiff, integrate):
     """Divide the summed stress (and stiffness) by the volume; complete the
     boundary work of the last deformation with the stress after it."""
-    volume = cell_volume(state.cell)
+    volume = cell_volume(F, H0)
     inv_volume = 1.0 / volume
-    stress = state.cell.stress
-    stiff = state.cell.stiff
-    acc = state.acc
     for a in range(3):
         for b in range(3):
             stress[a, b] *= inv_volume
@@ -349,23 +338,20 @@ def finish_stress(state, need_stiff, integrate):
 
 
 @njit(cache=True, fastmath=FAST)
-def balance(state, fsum):
+def balance(force, torque, acc, rmean, fsum):
     """Force and moment imbalance chi1, chi2 (manual §10.3.5, 10.3.9);
     returns the mean contact force."""
-    p = state.particles
-    acc = state.acc
-    n = p.pos.shape[0]
+    n = force.shape[0]
     ncontact = acc[A_NCONTACT]
     fmean = fsum / ncontact if ncontact > 0 else 0.0
     imbalance = 0.0
     moment_imbalance = 0.0
-    force, torque = p.force, p.torque
     for i in range(n):
         imbalance += math.sqrt(force[i, 0] ** 2 + force[i, 1] ** 2 + force[i, 2] ** 2)
         moment_imbalance += math.sqrt(torque[i, 0] ** 2 + torque[i, 1] ** 2 + torque[i, 2] ** 2)
     if fmean > 0.0:
         acc[A_CHI1] = imbalance / n / fmean
-        acc[A_CHI2] = moment_imbalance / n / (fmean * state.fpar[F_RMEAN])
+        acc[A_CHI2] = moment_imbalance / n / (fmean * rmean)
     else:
         acc[A_CHI1] = 0.0
         acc[A_CHI2] = 0.0
@@ -373,16 +359,12 @@ def balance(state, fsum):
 
 
 @njit(cache=True, fastmath=FAST)
-def deform_cell(state, volume):
+def deform_cell(cell, ctl, acc, dt, volume):
     """Stage 4, control: the control plugin sets Ḟ (manual §8.2.1–2); the
     work of the boundary stresses (eq. 13), V σ:L dt, by the trapezoid
     rule: half with the stress before this deformation, half with the
     stress after it (added by :func:`finish_stress` at the next step).
     Returns the affine map of the step, F_next·F⁻¹, and F_next."""
-    cell = state.cell
-    ctl = state.control
-    acc = state.acc
-    dt = state.fpar[F_DT]
     acc[A_PSI] = cell_rate(
         cell.stress, cell.stiff, cell.F, cell.Fdot, ctl.mask, ctl.rate, ctl.target, ctl.cparams,
         dt, DIM,
@@ -399,7 +381,7 @@ def deform_cell(state, volume):
 
 
 @njit(cache=True, fastmath=FAST)
-def integrate(state, affine, L, record):
+def integrate(p, fpar, ipar, acc, affine, L, record):
     """Stage 5, integration: leapfrog translation with body damping relative
     to the mean field (implicit at the mid-step velocity; coefficients per
     particle), positions by the cell's affine map plus the fluctuation, then
@@ -407,10 +389,9 @@ def integrate(state, affine, L, record):
 
     Returns (status, kinetic energy, body damping force sum, largest move²).
     """
-    p = state.particles
     pos, vel, force, coef, mass = p.pos, p.vel, p.force, p.coef, p.mass
-    dt = state.fpar[F_DT]
-    krotat = state.ipar[I_KROTAT]
+    dt = fpar[F_DT]
+    krotat = ipar[I_KROTAT]
     fix_rot = krotat == 1 or krotat == 3
     fix_move = krotat == 2 or krotat == 3
     kin = viscb = damp_force = max_move2 = body_work = 0.0
@@ -443,7 +424,7 @@ def integrate(state, affine, L, record):
         max_move2 = max(max_move2, (ux * ux + uy * uy + uz * uz) * dt * dt)
         pos[i, 0], pos[i, 1], pos[i, 2] = y0, y1, y2
         if not (y0 == y0 and y1 == y1 and y2 == y2):
-            state.ipar[I_BAD] = i
+            ipar[I_BAD] = i
             return BAD_NUMBER, kin, damp_force, max_move2
     wx = 0.5 * (L[2, 1] - L[1, 2])
     wy = 0.5 * (L[0, 2] - L[2, 0])
@@ -451,18 +432,15 @@ def integrate(state, affine, L, record):
     dissipated, kinetic = rotate(
         p.orient, p.omega, p.torque, p.inertia, coef, dt, wx, wy, wz, fix_rot
     )
-    state.acc[A_VISCB] += viscb + dissipated
-    state.acc[A_WORK_BODY] += body_work
+    acc[A_VISCB] += viscb + dissipated
+    acc[A_WORK_BODY] += body_work
     return DONE, kin + kinetic, damp_force, max_move2
 
 
 @njit(cache=True, fastmath=FAST)
-def account(state, kin, damp_force, max_move2, fmean, viscsum, record):
+def account(acc, fpar, ipar, n, kin, damp_force, max_move2, fmean, viscsum, record):
     """Stage 6, accounting after the move: energies, chi3/chi4, the drift of
     the neighbour list and the guards on runaway energy and speed."""
-    acc = state.acc
-    fpar = state.fpar
-    n = state.particles.pos.shape[0]
     acc[A_KIN] = kin
     # kinetic energy can never exceed what the run was given (the start's
     # stored and kinetic energy plus the boundary and body-force work): if it
@@ -470,7 +448,7 @@ def account(state, kin, damp_force, max_move2, fmean, viscsum, record):
     budget = fpar[F_E0] + acc[A_WORK] + acc[A_WORK_BODY]
     scale = abs(fpar[F_E0]) + abs(acc[A_WORK]) + abs(acc[A_WORK_BODY])
     if kin > 2.0 * max(budget, 0.0) + 1e-12 * scale + 1e-300:
-        state.ipar[I_BAD] = -1
+        ipar[I_BAD] = -1
         return ENERGY
     if record:
         ncontact = acc[A_NCONTACT]
@@ -483,7 +461,7 @@ def account(state, kin, damp_force, max_move2, fmean, viscsum, record):
     acc[A_CYCLES] += 1.0
     acc[A_DRIFT] += math.sqrt(max_move2)
     if max_move2 > (fpar[F_MAXMOVE] * fpar[F_RMIN]) ** 2:
-        state.ipar[I_BAD] = -1
+        ipar[I_BAD] = -1
         return TOO_FAST
     return DONE
 
@@ -496,43 +474,48 @@ def step(state, deform, move, record):
     measures are computed (the state does not move). With ``record`` the
     per-contact arrays (forces, normals, arms) are written for output;
     otherwise only the history and the contact flag are kept. Returns a
-    status code (DONE or an error code).
+    status code (DONE or an error code). Only this function and
+    :func:`run_steps` take the whole state: each stage gets the arrays it
+    uses (a tuple of arrays costs a reference count per array and call).
     """
-    cell = state.cell
-    dt = state.fpar[F_DT]
-    need_stiff = deform and state.ipar[I_STIFF] == 1
-    need_balance = record or state.ipar[I_ALGORI] == 2
-    L = mean_field_gradient(cell, deform)
-    clear_forces(state.particles, cell, need_stiff)
+    p, cell, fpar, ipar, acc = state.particles, state.cell, state.fpar, state.ipar, state.acc
+    dt = fpar[F_DT]
+    need_stiff = deform and ipar[I_STIFF] == 1
+    need_balance = record or ipar[I_ALGORI] == 2
+    L = mean_field_gradient(cell.F, cell.Fdot, deform)
+    clear_forces(p.force, p.torque, cell.stress, cell.stiff, need_stiff)
     # 1 pair contacts, 2 boundary interactions, 3 body forces
-    worst, ratio, fsum, viscsum = pair_contacts(state, L, need_stiff, need_balance, record)
-    state.acc[A_NBOUNDARY] = boundary_interactions(state.particles, cell, state.bparams, dt, record)
+    worst, ratio, fsum, viscsum = pair_contacts(
+        p, state.contacts, cell, state.mparams, fpar, acc, L, need_stiff, need_balance, record
+    )
+    acc[A_NBOUNDARY] = boundary_interactions(p, cell, state.bparams, dt, record)
     if HAS_BODY:
-        body_forces(state.particles, cell, state.fparams, dt)
-        add_body_forces(state.particles)
-    volume = finish_stress(state, need_stiff, move)
-    if ratio > state.fpar[F_MAXOVERLAP]:
-        state.ipar[I_BAD] = worst
+        body_forces(p, cell, state.fparams, dt)
+        add_body_forces(p.force, p.body)
+    volume = finish_stress(cell.stress, cell.stiff, cell.F, cell.H0, acc, need_stiff, move)
+    if ratio > fpar[F_MAXOVERLAP]:
+        ipar[I_BAD] = worst
         return OVERLAP
-    fmean = balance(state, fsum) if need_balance else 0.0
+    fmean = balance(p.force, p.torque, acc, fpar[F_RMEAN], fsum) if need_balance else 0.0
     if not move:
         return DONE
     # 4 control, 5 integration, 6 accounting
     if deform:
-        affine, F_next, L = deform_cell(state, volume)
+        affine, F_next, L = deform_cell(cell, state.control, acc, dt, volume)
     else:
         affine, F_next = np.eye(3), cell.F.copy()
-    status, kin, damp_force, max_move2 = integrate(state, affine, L, record)
+    status, kin, damp_force, max_move2 = integrate(p, fpar, ipar, acc, affine, L, record)
     if status != DONE:
         return status
     for a in range(3):
         for b in range(3):
             cell.F[a, b] = F_next[a, b]
-    return account(state, kin, damp_force, max_move2, fmean, viscsum, record)
+    n = p.pos.shape[0]
+    return account(acc, fpar, ipar, n, kin, damp_force, max_move2, fmean, viscsum, record)
 
 
 @njit(cache=True, fastmath=FAST)
-def needs_rebuild(state, rbound_max):
+def needs_rebuild(F, F_build, fpar, ipar, acc, rbound_max):
     """True when some pair could have closed its gap by more than the skin
     since the last build, or when iupdtm steps have passed.
 
@@ -541,32 +524,29 @@ def needs_rebuild(state, rbound_max):
     particle), and the cell's deformation since the build changed a
     candidate branch by at most ‖F·F_build⁻¹ − I‖ times its length.
     """
-    ipar = state.ipar
     if ipar[I_SINCE_BUILD] >= ipar[I_IUPDTM]:
         return True
-    relative = matmul3(state.cell.F, inverse3(state.cell.F_build))
+    relative = matmul3(F, inverse3(F_build))
     strain = 0.0
     for a in range(3):
         for b in range(3):
             d = relative[a, b] - (1.0 if a == b else 0.0)
             strain += d * d
-    reach = 2.0 * rbound_max + state.fpar[F_SKIN]
-    return 2.0 * state.acc[A_DRIFT] + math.sqrt(strain) * reach >= state.fpar[F_SKIN]
+    reach = 2.0 * rbound_max + fpar[F_SKIN]
+    return 2.0 * acc[A_DRIFT] + math.sqrt(strain) * reach >= fpar[F_SKIN]
 
 
 @njit(cache=True, fastmath=FAST)
-def goal_reached(state):
+def goal_reached(stress, F, fpar, ipar):
     """The segment's goal (manual §8.2.3): a fixed duration, or a component
     crossing finalv from either side."""
-    ipar = state.ipar
-    fpar = state.fpar
     comp = ipar[I_GOAL_COMP]
     if comp < 0:
         ipar[I_GOAL_STEPS] -= 1
         return ipar[I_GOAL_STEPS] <= 0
     r = COMP_ROW[comp]
     s = COMP_COL[comp]
-    value = state.cell.stress[r, s] if ipar[I_GOAL_STRESS] == 1 else state.cell.F[r, s]
+    value = stress[r, s] if ipar[I_GOAL_STRESS] == 1 else F[r, s]
     first = fpar[F_GOAL_START] - fpar[F_FINALV]
     now = value - fpar[F_FINALV]
     return now == 0.0 or (first > 0.0) != (now > 0.0)
@@ -581,8 +561,7 @@ def run_steps(state, max_steps, rbound_max):
     the cell held, at least ``nloop1`` and at most ``maxloops`` cycles in
     all, until 0.5·(chi1 + chi2) falls below 1 % (manual §8.1.2, §10.3.15).
     """
-    ipar = state.ipar
-    acc = state.acc
+    cell, fpar, ipar, acc = state.cell, state.fpar, state.ipar, state.acc
     algori = ipar[I_ALGORI]
     done = 0
     while done < max_steps:
@@ -590,7 +569,7 @@ def run_steps(state, max_steps, rbound_max):
         # write the per-contact arrays on the step an output will follow
         record = done == max_steps - 1 or ipar[I_GOAL_COMP] >= 0 or ipar[I_GOAL_STEPS] == 1
         while True:
-            if needs_rebuild(state, rbound_max):
+            if needs_rebuild(cell.F, cell.F_build, fpar, ipar, acc, rbound_max):
                 return REBUILD, done
             status = step(state, loop == 0, True, record)
             ipar[I_SINCE_BUILD] += 1
@@ -600,14 +579,14 @@ def run_steps(state, max_steps, rbound_max):
             ipar[I_LOOP] = loop
             if algori != 2 or loop >= ipar[I_MAXLOOPS]:
                 break
-            if loop >= ipar[I_NLOOP1] and 0.5 * (acc[A_CHI1] + acc[A_CHI2]) < state.fpar[F_CHIMAX]:
+            if loop >= ipar[I_NLOOP1] and 0.5 * (acc[A_CHI1] + acc[A_CHI2]) < fpar[F_CHIMAX]:
                 break
         acc[A_LOOPS] += loop
         acc[A_DSTEPS] += 1.0
         ipar[I_LOOP] = 0
-        acc[A_TIMER] += state.fpar[F_DT]
+        acc[A_TIMER] += fpar[F_DT]
         done += 1
-        if goal_reached(state):
+        if goal_reached(cell.stress, cell.F, fpar, ipar):
             return GOAL, done
     return DONE, done
 
