@@ -335,9 +335,11 @@ def test_a_plot_that_takes_no_options_refuses_them_all():
 
 # ---------------------------------------------------- control and boundary
 @njit
-def _servo_like(stress, stiff, F, Fdot, mask, rate, target, cparams, dt, dim, sign, gain, skip):
+def _servo_like(stress, stiff, F, Fdot, mask, rate, target, cparams, dt, dim, sign, gain, skip,
+                silent):  # fmt: skip
     """A proportional servo with its sign, gain and the defrat of component
-    ``skip`` (not followed) as given."""
+    ``skip`` (not followed) as given; ``silent`` reports no error when the
+    assembly carries no stress (the defect of issue 18)."""
     for a in range(3):
         for b in range(3):
             Fdot[a, b] = 0.0
@@ -352,16 +354,17 @@ def _servo_like(stress, stiff, F, Fdot, mask, rate, target, cparams, dt, dim, si
             Fdot[r, s] = 0.0 if c == skip else rate[c]
             continue
         error = target[c] - stress[r, s]
-        psi += abs(error)
-        Fdot[r, s] = sign * gain * error / stiff[r, s] / dt
+        if not (silent and stress[0, 0] + stress[1, 1] == 0.0):
+            psi += abs(error)
+        Fdot[r, s] = sign * gain * error / stiff[r, s] / dt if stiff[r, s] > 0.0 else 0.0
     return psi
 
 
-def _control(name, sign=1.0, gain=0.5, skip=-1):
+def _control(name, sign=1.0, gain=0.5, skip=-1, silent=False):
     @njit
     def cell_rate(stress, stiff, F, Fdot, mask, rate, target, cparams, dt, dim):
         return _servo_like(stress, stiff, F, Fdot, mask, rate, target, cparams, dt, dim,
-                           sign, gain, skip)  # fmt: skip
+                           sign, gain, skip, silent)  # fmt: skip
 
     plugin = types.SimpleNamespace(kind="control", name=name, needs_stiffness=True,
                                    kernel_module=kernel_module(f"kit_control_{name}",
@@ -405,6 +408,7 @@ CONTROL_CASES = [
     ("check_held_component_pushed_towards_target", "held component pushed towards target",
      _control("wrong_sign", sign=-1.0)),
     ("check_held_component_settles", "held component settles", _control("timid", gain=1e-4)),
+    ("check_psi_without_stress", "psi without stress", _control("silent", silent=True)),
 ]  # fmt: skip
 BOUNDARY_CASES = [
     ("check_branch_without_image", "branch without image", _boundary("offset", offset=0.25)),

@@ -128,6 +128,22 @@ def check_held_component_pushed_towards_target(spec: ControlSpec) -> None:
 
 
 @check("control")
+def check_psi_without_stress(spec: ControlSpec) -> None:
+    """An assembly that carries no stress (it lost its contacts) while a
+    component is held at a non-zero target reports a stress-control error,
+    never a perfect servo (psi = 0)."""
+    if not spec.holds_stress:
+        return
+    mask = np.array([1, 0, 0, 0, 0, 0], np.int64)
+    target = np.zeros(12)
+    target[0] = -1e-3
+    _Fdot, psi = _cell_rate(spec, np.zeros((3, 3)), np.zeros((3, 3)), np.eye(3), mask,
+                            np.zeros(6), target, 2)  # fmt: skip
+    if not psi > 0.0:
+        raise spec.fail("psi without stress", f"psi = {psi} with σ = 0 against a target of -1e-3")
+
+
+@check("control")
 def check_held_component_settles(spec: ControlSpec) -> None:
     """In a model assembly, σ11 = σ0 + M (F11 − 1) with M the stiffness the
     kernel is given, a held σ11 reaches its target within ``settle_steps``

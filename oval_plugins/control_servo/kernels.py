@@ -22,10 +22,17 @@ def cell_rate(stress, stiff, F, Fdot, mask, rate, target, cparams, dt, dim):
     gain = cparams[P_GAIN]
     max_rate = cparams[P_MAXRATE]
     igain = cparams[P_IGAIN]
+    # psi's scale: the mean stress, or, when the assembly carries none (it
+    # lost its contacts), the held targets, so a servo that cannot hold its
+    # stress never reports a perfect one
     pmean = 0.0
     for a in range(dim):
         pmean += stress[a, a]
     pmean = abs(pmean / dim)
+    if pmean == 0.0:
+        for c in range(6):
+            if mask[c] != 0 and ROW[c] < dim and COL[c] < dim:
+                pmean = max(pmean, abs(target[c] + rate[c] * dt))
     for a in range(3):
         for b in range(3):
             Fdot[a, b] = 0.0
