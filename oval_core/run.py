@@ -8,6 +8,7 @@ calling the hooks of :mod:`oval_core.hookspecs` between compiled batches.
 
 from __future__ import annotations
 
+import importlib.util
 import math
 import signal
 import threading
@@ -309,14 +310,33 @@ class Run:
             damping_coefficients(self.mass, axis, eta_t, eta_r, self.dt)
         )
 
+    def _stage_module(self, kind: str, plugin) -> str:
+        """The kernel module a selected plugin fills its stage with, or a
+        PluginError naming the plugin when it names none (a plugin written
+        before the stages, say) or names one that cannot be imported."""
+        module = getattr(plugin, "kernel_module", "")
+        key = f"{kind}.{getattr(plugin, 'name', '?')}"
+        if not isinstance(module, str) or not module:
+            raise PluginError(
+                f"plugin '{key}' names no kernel_module: a {kind} plugin gives the import path "
+                "of a module with its stage's numba functions (docs/plugin-guide.md §4)"
+            )
+        try:
+            found = importlib.util.find_spec(module) is not None
+        except (ImportError, ValueError):
+            found = False
+        if not found:
+            raise PluginError(f"plugin '{key}': its kernel_module '{module}' cannot be imported")
+        return module
+
     def _compose(self) -> None:
         """The scene's kernel: one stage per selected plugin (oval_core.compose)."""
-        body = self.body.kernel_module if self.body is not None else None
+        body = self._stage_module("body", self.body) if self.body is not None else None
         plan = KernelPlan(
-            shape=self.shape.kernel_module,
-            contact=self.contact.kernel_module,
-            boundary=self.boundary.kernel_module,
-            control=self.control.kernel_module,
+            shape=self._stage_module("shape", self.shape),
+            contact=self._stage_module("contact", self.contact),
+            boundary=self._stage_module("boundary", self.boundary),
+            control=self._stage_module("control", self.control),
             rotation=self.shape.rotation,
             dim=self.dim,
             body=body,
@@ -593,6 +613,7 @@ class Run:
             "viscct": float(acc[A_VISCC] / V0),
             "slidet": float(acc[A_SLIDE] / V0),
             "work1t": work / V0,
+            "work_body": float(acc[A_WORK_BODY] / V0),  # work of the body forces
             "xloops": float(acc[A_LOOPS] / dsteps) if dsteps > 0 else 1.0,
             "nupd": self.nupd,
             "ipt2": self.n_candidates,
@@ -612,7 +633,7 @@ class Run:
 
     def energy_residual(self, record: dict) -> float:
         """Relative residual of the energy balance since the start of the run:
-        work1t = Δpnrgy + Δknrgy + slidet + viscbt + viscct.
+        work1t + work of the body forces = Δpnrgy + Δknrgy + slidet + viscbt + viscct.
 
         Relative to the largest flow of energy (the work, the changes of
         stored energy plus the dissipation, or the energy the run started
@@ -622,9 +643,11 @@ class Run:
         potential = record["pnrgy"] - self.pnrgy0
         kinetic = record["knrgy"] - self.knrgy0
         lost = record["slidet"] + record["viscbt"] + record["viscct"]
-        scale = max(abs(record["work1t"]), abs(potential) + abs(kinetic) + lost,
-                    self.pnrgy0 + self.knrgy0, 1e-300)  # fmt: skip
-        return abs(record["work1t"] - potential - kinetic - lost) / scale
+        given = record["work1t"] + record.get("work_body", 0.0)
+        scale = max(abs(record["work1t"]) + abs(record.get("work_body", 0.0)),
+                    abs(potential) + abs(kinetic) + lost, self.pnrgy0 + self.knrgy0,
+                    1e-300)  # fmt: skip
+        return abs(given - potential - kinetic - lost) / scale
 
     def _snapshot(self) -> None:
         """Forces, stress and contact state at the present positions, for output.

@@ -16,6 +16,7 @@ import pytest
 from conftest import disks, fixed, scene
 
 from oval_core.compose import KernelPlan, compose, kernel_dependencies, kernel_source
+from oval_core.errors import PluginError
 from oval_core.run import Run
 
 STAGES = '''
@@ -122,6 +123,9 @@ def test_boundary_body_and_control_stages_come_from_plugins(stage_plugins):
     # the body force's work at mid-step velocities equals the kinetic energy gained
     assert run.body_work == pytest.approx(0.5 * run.mass.sum() * (2.0e-3 * steps * dt) ** 2,
                                           rel=1e-9)  # fmt: skip
+    # and the energy balance counts it: the kinetic energy came from somewhere
+    assert run.last_record["work_body"] == pytest.approx(run.body_work / run.V0)
+    assert run.last_record["energy_residual"] < 1e-2
 
 
 PERIODIC = dict(
@@ -200,3 +204,17 @@ def test_a_body_force_is_selected_by_toml_and_by_with(tmp_path):
     del sc.plugins["body"]
     apply_with(sc, ["body.gravity"])
     assert sc.plugins["body"] == "gravity"
+
+
+def test_a_stage_plugin_without_kernel_module_is_named(stage_plugins):
+    """A control plugin written before the stages (no kernel_module) is refused
+    with a message naming it, not a traceback from the import system."""
+    import stagepkg
+
+    sc = scene(two_disks(), [fixed(2, 0.01, ipts=2)], dt=0.01, control="stretch")
+    stagepkg.stretch.kernel_module = ""
+    with pytest.raises(PluginError, match="'control.stretch' names no kernel_module"):
+        Run(sc)
+    stagepkg.stretch.kernel_module = "stagepkg.no_such_module"
+    with pytest.raises(PluginError, match="'control.stretch'.*cannot be imported"):
+        Run(sc)
