@@ -113,8 +113,11 @@ def main(argv=None) -> int:
         parser.error("name some work: --bench DFILE and/or --run RUNFILE STARTFILE")
     with tempfile.TemporaryDirectory(prefix="oval-compare-") as tmp:
         base = Path(tmp) / "baseline"
-        subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", str(base),
-                        args.revision], check=True, capture_output=True)  # fmt: skip
+        added = subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", str(base),
+                                args.revision], capture_output=True, text=True)  # fmt: skip
+        if added.returncode != 0:
+            parser.exit(2, f"compare_revisions: cannot check out '{args.revision}': "
+                           f"{added.stderr.strip()}\n")  # fmt: skip
         try:
             trees = {"baseline": base, "this": ROOT}
             for item in work:
