@@ -219,7 +219,13 @@ def _register_optional_commands() -> None:
     """Commands that live beside the modules they drive (light to import)."""
     import importlib
 
-    for module, name in (("oval_core.apps.pack", "pack"), ("oval_core.plotting.framework", "plot")):
+    for module, name in (
+        ("oval_core.apps.pack", "pack"),
+        ("oval_core.plotting.framework", "plot"),
+        ("oval_core.apps.sweep", "sweep"),
+        ("oval_core.apps.plugin_new", "plugin"),
+        ("oval_core.apps.tile", "tile"),
+    ):
         try:
             command = getattr(importlib.import_module(module), f"{name}_command")
         except ModuleNotFoundError as exc:

@@ -70,7 +70,8 @@ class KernelPlan:
     """Which plugin kernel module fills each stage of a scene's time step.
 
     ``body`` is ``None`` when the scene selects no body force (the core's
-    empty stage is composed); ``rotation`` is a key of :data:`ROTATIONS`.
+    empty stage is composed); ``rotation`` is a key of :data:`ROTATIONS` or a
+    shape plugin's own integrator as ``"package.module:function"``.
     """
 
     shape: str
@@ -83,9 +84,10 @@ class KernelPlan:
 
     def imports(self) -> str:
         """The composed import block: one line per stage."""
-        if self.rotation not in ROTATIONS:
+        if self.rotation not in ROTATIONS and ":" not in self.rotation:
             raise PluginError(
                 f"rotation integrator '{self.rotation}' is unknown; known: {', '.join(ROTATIONS)}"
+                " (or a shape's own, given as 'package.module:function')"
             )
         body = self.body or "oval_core.kernels.null_stages"
         return (
@@ -95,12 +97,22 @@ class KernelPlan:
             f"from {self.contact} import contact_force, reset_history\n"
             f"from {body} import body_forces\n"
             f"from {self.control} import cell_rate\n"
-            f"from oval_core.kernels.rotation import {ROTATIONS[self.rotation]} as rotate\n"
+            f"{_rotation_import(self.rotation)}\n"
             "\n"
             f"DIM = {int(self.dim)}  # the scene's dimension, a compile-time constant\n"
             f"HAS_BODY = {self.body is not None}  # whether the body-force stage runs\n"
             "# --- end of composed imports ---\n"
         )
+
+
+def _rotation_import(rotation: str) -> str:
+    """The import line of the rotation stage: a built-in integrator by its
+    key in :data:`ROTATIONS`, or a shape plugin's own as ``module:function``
+    (aspherical bodies bring theirs)."""
+    if ":" in rotation:
+        module, function = rotation.split(":", 1)
+        return f"from {module} import {function} as rotate"
+    return f"from oval_core.kernels.rotation import {ROTATIONS[rotation]} as rotate"
 
 
 def _find(module: str):
