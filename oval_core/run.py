@@ -331,15 +331,26 @@ class Run:
 
     def _compose(self) -> None:
         """The scene's kernel: one stage per selected plugin (oval_core.compose)."""
-        body = self._stage_module("body", self.body) if self.body is not None else None
+        selected = {"shape": self.shape, "contact": self.contact, "boundary": self.boundary,
+                    "control": self.control, "body": self.body}  # fmt: skip
+        modules = {kind: self._stage_module(kind, plugin)
+                   for kind, plugin in selected.items() if plugin is not None}  # fmt: skip
+        owners = {}
+        for kind, plugin in selected.items():
+            if plugin is not None:
+                owners.setdefault(modules[kind], f"{kind}.{getattr(plugin, 'name', '?')}")
+        rotation = self.shape.rotation
+        if ":" in rotation:
+            owners.setdefault(rotation.split(":", 1)[0], f"shape.{self.shape.name}")
         plan = KernelPlan(
-            shape=self._stage_module("shape", self.shape),
-            contact=self._stage_module("contact", self.contact),
-            boundary=self._stage_module("boundary", self.boundary),
-            control=self._stage_module("control", self.control),
-            rotation=self.shape.rotation,
+            shape=modules["shape"],
+            contact=modules["contact"],
+            boundary=modules["boundary"],
+            control=modules["control"],
+            rotation=rotation,
             dim=self.dim,
-            body=body,
+            body=modules.get("body"),
+            owners=owners,
         )
         self.kernel = compose(plan)
         self.bparams = np.ascontiguousarray(self.boundary.parameters(self), dtype=np.float64)
