@@ -28,12 +28,15 @@ folder emptied), or it would compile the old code under the new name.
 from __future__ import annotations
 
 import ast
+import contextlib
 import hashlib
 import importlib
 import importlib.util
 import os
 import re
 import sys
+import threading
+import time
 import traceback
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -290,6 +293,7 @@ def _import_stage(module: str, owner: str | None) -> None:
         ) from exc
 
 
+_ANSI = re.compile(r"\x1b\[[0-9;]*m")  # numba colours its messages on terminals
 _LOCATION = re.compile(r'File "([^"]+)", line (\d+)')
 _NOISE = ("Failed in ", "During: ", "File ", "<source", "Enable logging", "- Resolution",
           "Rewrite ", "- Of which", "There are ")  # fmt: skip
@@ -300,11 +304,17 @@ def numba_error_line(message: str, files: dict[str, str]) -> tuple[str, str | No
     the first ``file, line N`` that lies in one of ``files`` (path → plugin),
     or ``None``. The generated kernel module is never blamed when a plugin's
     file appears in the message."""
+    message = _ANSI.sub("", message)
     reason = ""
-    for line in message.splitlines():
-        text = line.strip().strip(":")
+    lines = [line.strip() for line in message.splitlines()]
+    for number, line in enumerate(lines):
+        text = line.strip(":")
         if text and not text.startswith(_NOISE) and not text.startswith(("def ", "^", "@")):
             reason = text
+            if text.endswith("signature"):  # say which: numba's next line
+                following = [t for t in lines[number + 1:] if t]
+                if following:
+                    reason += " " + following[0].lstrip(">").strip()
             break
     where = None
     for path, number in _LOCATION.findall(message):
@@ -316,6 +326,43 @@ def numba_error_line(message: str, files: dict[str, str]) -> tuple[str, str | No
         if where:
             break
     return reason[:300], where
+
+
+#: seconds a kernel may take to load before the user is told it is compiling
+NOTICE_AFTER_S = 2.0
+NOTICE = "oval: compiling the kernel for this scene (once; later runs load it from the cache)"
+
+
+@contextlib.contextmanager
+def compile_notice(stream=None):
+    """Say on stderr that the scene's kernel is compiling when loading it takes
+    more than :data:`NOTICE_AFTER_S` (a cold cache: the first run of a scene,
+    or after an upgrade), with the seconds elapsed; silent when it loads from
+    numba's cache. On a terminal the count updates in place."""
+    stream = stream or sys.stderr
+    done = threading.Event()
+    started = time.perf_counter()
+    tty = getattr(stream, "isatty", lambda: False)()
+
+    def tell():
+        if done.wait(NOTICE_AFTER_S):
+            return
+        stream.write(NOTICE)
+        stream.flush()
+        while not done.wait(1.0):
+            if tty:
+                stream.write(f"\r{NOTICE} … {time.perf_counter() - started:.0f} s")
+                stream.flush()
+        stream.write(f" — done in {time.perf_counter() - started:.0f} s\n")
+        stream.flush()
+
+    reporter = threading.Thread(target=tell, daemon=True)
+    reporter.start()
+    try:
+        yield
+    finally:
+        done.set()
+        reporter.join()
 
 
 class CheckedKernel:
@@ -349,6 +396,10 @@ class CheckedKernel:
     def _checked(self, name: str, dispatcher):
         def first_call(*args):
             try:
+                if not dispatcher.signatures:
+                    # load it from numba's cache or compile it, saying so when slow
+                    with compile_notice():
+                        dispatcher.compile(tuple(numba.typeof(a) for a in args))
                 result = dispatcher(*args)
             except numba.core.errors.NumbaError as exc:
                 if os.environ.get("OVAL_DEBUG"):

@@ -115,10 +115,14 @@ def test_the_sound_plugin_runs(square):
 
 def test_the_command_line_prints_one_line_and_exits_2(square, tmp_path):
     square("kernels.py", BROKEN["numba typing"][1])
+    from oval_core.formats.dfile import write_dfile
     from oval_core.formats.toml_scene import write_scene_toml
 
+    sc = _square_scene()
+    sc.startfile = str(tmp_path / "Dsquares")
+    write_dfile(sc.startfile, sc.assembly)
     path = tmp_path / "square.toml"
-    write_scene_toml(_square_scene(), path)
+    write_scene_toml(sc, path)
     result = CliRunner().invoke(main, ["run", str(path), "--out", str(tmp_path / "out")])
     assert result.exit_code == 2, result.output
     lines = [line for line in result.output.splitlines() if line.startswith("oval: error")]
@@ -140,3 +144,32 @@ def test_numba_message_reduced_to_its_reason_and_the_plugins_line(tmp_path):
     reason, where = numba_error_line(message, {str(own.resolve()): "plugin 'shape.square'"})
     assert reason.startswith("No implementation of function")
     assert where == f"plugin 'shape.square': {own.resolve()}, line 12"
+
+
+def test_a_slow_kernel_load_says_it_is_compiling(monkeypatch):
+    """A cold start is announced (with the seconds it took); a kernel that
+    loads from the cache at once says nothing."""
+    import io
+    import time
+
+    from oval_core import compose
+
+    monkeypatch.setattr(compose, "NOTICE_AFTER_S", 0.05)
+    slow, fast = io.StringIO(), io.StringIO()
+    with compose.compile_notice(stream=slow):
+        time.sleep(0.3)
+    with compose.compile_notice(stream=fast):
+        pass
+    assert slow.getvalue().startswith("oval: compiling the kernel for this scene")
+    assert slow.getvalue().rstrip().endswith("s") and "done in" in slow.getvalue()
+    assert fast.getvalue() == ""
+
+
+def test_the_kernel_compiles_once_for_the_types_it_is_called_with(square):
+    """Compiling ahead of the first call (to announce it) must produce the
+    signature the call uses, or every cold start would compile twice."""
+    square("kernels.py", GOOD_KERNEL)
+    run = Run(_square_scene())
+    run.run()
+    assert len(run.kernel.run_steps.signatures) == 1
+    assert len(run.kernel.evaluate.signatures) == 1
