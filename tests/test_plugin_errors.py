@@ -173,3 +173,12 @@ def test_the_kernel_compiles_once_for_the_types_it_is_called_with(square):
     run.run()
     assert len(run.kernel.run_steps.signatures) == 1
     assert len(run.kernel.evaluate.signatures) == 1
+
+
+def test_a_syntax_error_in_the_plugin_package_names_it(square):
+    square("kernels.py", GOOD_KERNEL)
+    square("__init__.py", PLUGIN.replace("class Square(", "class Square(("))
+    with pytest.raises(PluginError) as caught:
+        Run(_square_scene())
+    message = str(caught.value)
+    assert "\n" not in message and "shape.square" in message and "__init__.py" in message
