@@ -34,6 +34,17 @@ Shape — ``pair_contact(params, orient, i, j, bx, by, bz)``
     ``rcurv`` the effective radius of curvature (for Hertz); ``overlap`` > 0
     when touching (the approach of the surfaces along ``n``).
 
+Shape, against a rigid wall — ``wall_contact(params, orient, i, nx, ny, nz,
+distance)``
+    ``n`` is the wall's unit normal pointing into the assembly and
+    ``distance`` the signed distance of i's centre from the wall along it.
+    Returns ``(touching, overlap, ax, ay, az, rcurv)``: the penetration of
+    the particle's surface through the wall (its support distance along
+    −n less ``distance``), the arm from the centre to the contact point on
+    the wall, and the particle's radius of curvature there. Needed only by
+    scenes with walls (``boundary.rigid_flat``); a shape without it is
+    refused with its name.
+
 Contact model — ``contact_force(overlap, rcurv, mass_i, mass_j, vn, vtx,
 vty, vtz, nx, ny, nz, hist, e, dt, mparams)``
     ``v`` is the velocity of j's contact point relative to i's (normal part
@@ -56,7 +67,11 @@ Boundary — ``branch_vector(dx, dy, dz, kx, ky, kz, hcell, dim)`` and
     vector ``(bx, by, bz)`` from i to that image of j. The second adds the
     boundary's forces and torques to ``particles.force``/``torque`` and its
     part of the stress to ``cell.stress`` (not yet divided by the volume);
-    it returns the number of boundary contacts.
+    it returns the number of boundary contacts. A boundary with rigid walls
+    (``walls = True``) also gives ``wall_planes(hcell, bparams, plane)``,
+    which writes each wall's point and inward unit normal into the (w, 6)
+    ``plane`` for the present cell; the core's wall stage then touches every
+    particle against them with the shape's ``wall_contact``.
 
 Body force — ``body_forces(particles, cell, fparams, dt)``
     Writes each particle's body force into ``particles.body`` (n, 3). The
@@ -175,7 +190,9 @@ class ShapePlugin:
 
     def outline(self, columns, beta: float, scale: float) -> tuple:
         """The body-frame outline for plots, × ``scale``: ``("circle", r)``,
-        ``("ellipse", rx, ry)`` or ``("arcs", points, radii)``; ``columns``
+        ``("ellipse", rx, ry)``, ``("arcs", points, radii)`` (arc k from point
+        k to point k + 1, counter-clockwise) or ``("polygon", points)`` (the
+        corners, counter-clockwise — flat sides, or any curve sampled); ``columns``
         are the Fb columns (half-width, ratio). A shape that gives none is
         drawn as its mean-radius circle."""
         return ("circle", float(columns[0]) * scale)
@@ -230,10 +247,27 @@ class BoundaryPlugin:
     kind = "boundary"
     name = ""
     kernel_module = ""
+    #: whether the boundary has rigid walls (its kernel module then holds
+    #: ``wall_planes`` and the core composes the wall stage)
+    walls = False
 
     def check(self, run) -> None:
         """Raise InputError or PluginError when the scene asks for what this
         boundary cannot do."""
+
+    def periodic_axes(self, run) -> np.ndarray:
+        """(3,) int64: 1 for each direction with periodic images, 0 for one
+        closed by walls (the neighbour search then seeks no images there)."""
+        return np.ones(3, dtype=np.int64)
+
+    def wall_count(self, run) -> int:
+        """How many rigid walls the boundary has (rows of ``wall_planes``)."""
+        return 0
+
+    def place_walls(self, run) -> None:
+        """Called once the state is built and before the first neighbour
+        search, when the boundary has walls: it may move the particles into
+        the cell and widen the reference cell ``run.H0`` to the walls."""
 
     def parameters(self, run) -> np.ndarray:
         """The float array ``bparams`` handed to ``boundary_interactions``."""

@@ -624,8 +624,8 @@ def outline(dwg, state, p: int, centre_pt, theta: float, scale: float):
     """The SVG element of particle p's true outline, centred at ``centre_pt`` (page).
 
     The shape plugin says what the outline is (its ``outline(columns, beta,
-    scale)``, in the body frame: ``("circle", r)``, ``("ellipse", rx, ry)``
-    or ``("arcs", points, radii)``); this turns it to the page at the
+    scale)``, in the body frame: ``("circle", r)``, ``("ellipse", rx, ry)``,
+    ``("arcs", points, radii)`` or ``("polygon", points)``); this turns it to the page at the
     angle θ. A shape that cannot say (its plugin absent here, or without
     ``outline``) is drawn as its mean-radius circle.
     """
@@ -642,7 +642,19 @@ def outline(dwg, state, p: int, centre_pt, theta: float, scale: float):
         return element
     if kind == "arcs":
         return dwg.path(d=arc_path(sizes[0], sizes[1], theta, centre_pt))
+    if kind == "polygon":  # flat-sided shapes, or any outline given point by point
+        return dwg.path(d=polygon_path(sizes[0], theta, centre_pt))
     raise ValueError(f"shape '{state.shape}' gave an outline of unknown kind {kind!r}")
+
+
+def polygon_path(points, theta: float, centre_pt) -> str:
+    """SVG path of a closed polygon given by its corners in the body frame
+    (counter-clockwise, y up), turned by θ and centred at ``centre_pt``
+    (page units). A curved outline sampled densely is drawn this way too."""
+    c, s = math.cos(theta), math.sin(theta)
+    corners = [(r2(centre_pt[0] + c * x - s * y), r2(centre_pt[1] - (s * x + c * y)))
+               for x, y in points]  # fmt: skip
+    return "M" + " L".join(f"{x},{y}" for x, y in corners) + "Z"
 
 
 def arc_path(points, radii, theta: float, centre_pt) -> str:
