@@ -1,0 +1,24 @@
+"""writer.vtk: every output as a ParaView ``.vtu`` (through meshio) and a ``.pvd`` time series."""
+
+from oval_plugins.writer_vtk.vtk import (
+    KIND_CELL,
+    KIND_CONTACT,
+    KIND_PARTICLE,
+    VTKWriter,
+    read_pvd,
+    read_vtk,
+    state_mesh,
+)
+
+plugin = VTKWriter()
+
+__all__ = [
+    "KIND_CELL",
+    "KIND_CONTACT",
+    "KIND_PARTICLE",
+    "VTKWriter",
+    "plugin",
+    "read_pvd",
+    "read_vtk",
+    "state_mesh",
+]

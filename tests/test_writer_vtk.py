@@ -1,0 +1,135 @@
+"""writer.vtk on a real run: every .vtu holds the state the run had at that output
+(particles, contacts, periodic images, the cell), and the .pvd lists them in time."""
+
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+import pytest
+
+from oval_core.api import PluginError, Run, contact_table, hookimpl
+from oval_core.testing.writers import tiny_scene
+
+meshio = pytest.importorskip("meshio", reason="writer.vtk needs the extra oval[vtk]")
+
+from oval_plugins.writer_vtk import (  # noqa: E402
+    KIND_CELL,
+    KIND_CONTACT,
+    KIND_PARTICLE,
+    read_pvd,
+    read_vtk,
+)
+from oval_plugins.writer_vtk.vtk import body_axes  # noqa: E402
+
+
+class Capture:
+    """The run's own state at every output, to compare the files with."""
+
+    def __init__(self) -> None:
+        self.states = []
+
+    @hookimpl
+    def oval_output(self, run, record):
+        self.states.append({
+            "timer": float(record["timer"]), "iout": int(record["iout"]),
+            "pos": run.pos.copy(), "vel": run.vel.copy(), "omega": run.omega.copy(),
+            "orient": run.orient.copy(), "radius": run.radius.copy(),
+            "table": contact_table(run), "H": run.cell_matrix().copy(),
+        })  # fmt: skip
+
+
+def run_scene(tmp_path, **vtk_params):
+    scene = tiny_scene(name="Vt", segments=2, steps=20, writers=["vtk"])
+    if vtk_params:
+        scene.plugin_params["writer.vtk"] = vtk_params
+    run = Run(scene, out_dir=tmp_path)
+    capture = Capture()
+    run.registry.manager.register(capture, name="test.capture")
+    run.run()
+    return run, capture.states
+
+
+def test_every_output_is_a_vtu_listed_in_the_pvd_with_its_time(tmp_path):
+    run, states = run_scene(tmp_path)
+    series = read_pvd(tmp_path / "Vt.pvd")
+    assert len(series["files"]) == len(states) > 3
+    assert np.array_equal(series["timer"], [s["timer"] for s in states])
+    assert [f.name for f in series["files"]] == [f"Vt_{s['iout']:06d}.vtu" for s in states]
+    assert all(f.is_file() for f in series["files"])
+
+
+def test_a_vtu_holds_the_particles_contacts_images_and_cell_of_its_output(tmp_path):
+    run, states = run_scene(tmp_path)
+    series = read_pvd(tmp_path / "Vt.pvd")
+    for state, path in zip(states, series["files"], strict=True):
+        data = read_vtk(path)
+        n, table = run.n, state["table"]
+        m = len(table["i"])
+        kind = data["cell_kind"]
+        assert (kind == KIND_PARTICLE).sum() == n and (kind == KIND_CONTACT).sum() == m > 0
+        assert (kind == KIND_CELL).sum() == 1
+        assert len(data["cells"]["vertex"]) == n and len(data["cells"]["line"]) == m
+        points = data["points"]
+        assert np.allclose(points[:n, :2], state["pos"][:, :2], rtol=0, atol=1e-12)
+        assert np.allclose(data["radius"][:n], state["radius"])
+        assert np.all(data["radius"][n:] == 0.0)  # images and corners draw no glyph
+        assert np.allclose(data["velocity"][:n], state["vel"])
+        assert np.allclose(data["spin"][:n], state["omega"])
+        assert np.allclose(data["orientation"][:n], state["orient"][:, 0])
+        coordination = np.bincount(table["i"], minlength=n) + np.bincount(table["j"], minlength=n)
+        assert np.array_equal(data["coordination"][:n], coordination)
+        assert coordination.sum() == 2 * m
+        # each contact line runs from i to j's image: its length is the branch vector's
+        lines = data["cells"]["line"]
+        assert np.array_equal(lines[:, 0], table["i"])
+        assert np.allclose(points[lines[:, 1]] - points[lines[:, 0]], table["branch"], atol=1e-12)
+        across = np.any(table["shift"] != 0, axis=1)
+        assert across.any() and not across.all()  # the tiny cell has both kinds
+        assert np.all(lines[across, 1] >= n) and np.array_equal(lines[~across, 1],
+                                                                table["j"][~across])  # fmt: skip
+        assert np.array_equal(data["particle"][lines[across, 1]], table["j"][across])
+        contact = kind == KIND_CONTACT
+        assert np.allclose(data["cell_fn"][contact], table["fn"])
+        assert np.allclose(data["cell_ft"][contact], table["ft"])
+        assert np.array_equal(data["cell_sliding"][contact], table["sliding"].astype(float))
+        assert np.all(data["cell_fn"][~contact] == 0.0)
+        box = points[data["cells"]["quad"][0]]
+        H = state["H"]
+        assert np.allclose(box[2, :2], (H[:, 0] + H[:, 1])[:2])  # the far corner
+
+
+def test_every_k_th_record_only(tmp_path):
+    run, states = run_scene(tmp_path, every=2)
+    series = read_pvd(tmp_path / "Vt.pvd")
+    assert [f.name for f in series["files"]] == [
+        f"Vt_{s['iout']:06d}.vtu" for s in states if s["iout"] % 2 == 0
+    ]
+    assert len(list((tmp_path / "Vt_vtk").glob("*.vtu"))) == len(series["files"])
+
+
+@pytest.mark.parametrize("every", [0, 1.5, "2"])
+def test_a_bad_every_is_one_line_naming_the_setting(tmp_path, every):
+    with pytest.raises(PluginError, match=r'writer.vtk"\] every: expected an integer >= 1'):
+        run_scene(tmp_path, every=every)
+
+
+def test_without_meshio_the_run_stops_before_it_starts_naming_the_extra(tmp_path, monkeypatch):
+    monkeypatch.setitem(sys.modules, "meshio", None)
+    with pytest.raises(PluginError, match=r"pip install 'oval\[vtk\]'"):
+        run_scene(tmp_path)
+    assert not (tmp_path / "Vt.pvd").exists()
+
+
+def test_body_axes_follow_the_angle_in_2d_and_the_quaternion_in_3d():
+    theta = np.array([[0.0], [np.pi / 2], [np.pi / 6]])
+    first, second = body_axes(theta, 2)
+    assert np.allclose(first[1], [0, 1, 0]) and np.allclose(second[1], [-1, 0, 0])
+    assert np.allclose(first[2], [np.cos(np.pi / 6), np.sin(np.pi / 6), 0])
+    # 90° about z, then 90° about x: quaternions (w, x, y, z)
+    half = np.sqrt(0.5)
+    q = np.array([[half, 0.0, 0.0, half], [half, half, 0.0, 0.0]])
+    a1, a2, a3 = body_axes(q, 3)
+    assert np.allclose(a1[0], [0, 1, 0]) and np.allclose(a2[0], [-1, 0, 0])
+    assert np.allclose(a3[0], [0, 0, 1])
+    assert np.allclose(a2[1], [0, 0, 1]) and np.allclose(a3[1], [0, -1, 0])
