@@ -69,20 +69,169 @@ def apply_with(scene, selections) -> None:
               help="Folder for the output files.")  # fmt: skip
 @click.option("--with", "with_plugins", multiple=True, metavar="KIND.NAME",
               help="Select a plugin (repeatable), e.g. --with contact.linear.")  # fmt: skip
+@click.option("--overwrite", is_flag=True,
+              help="Replace the output of an earlier run of the same name in --out.")  # fmt: skip
+@click.option("--resume", "resume", metavar="DIR|CFILE", default=None,
+              help="Continue a stopped run from the newest restart file in DIR (its --out), "
+                   "at the segment and step it stopped at.")  # fmt: skip
+@click.option("--checkpoint-every", "checkpoint", metavar="N|Ns|Nmin|Nh", default=None,
+              help="Write the restart file C<name>.checkpoint every N deformation steps, or "
+                   "every N seconds/minutes/hours of wall-clock time.")  # fmt: skip
 @user_errors
-def run_command(runfile, startfile, out_dir, with_plugins) -> None:
+def run_command(runfile, startfile, out_dir, with_plugins, overwrite, resume, checkpoint) -> None:
     """Run RUNFILE with STARTFILE (OVAL's legacy pair), or a TOML scene.
 
-    With no arguments, asks for the names like OVAL does.
+    With no arguments, asks for the names like OVAL does. With --resume DIR,
+    continues the run that stopped there (Ctrl-C, SIGTERM, a kill after a
+    checkpoint) on the path it came from.
     """
     from oval_core.run import Run
 
-    scene = load_scene(runfile, startfile)
-    apply_with(scene, with_plugins)
+    every = checkpoint_interval(checkpoint)
+    if resume is not None:
+        if runfile or startfile or with_plugins:
+            raise click.UsageError("--resume continues a run as it was: give no RUNFILE, "
+                                   "STARTFILE or --with")  # fmt: skip
+        scene, out_dir = resume_scene(resume)
+    else:
+        scene = load_scene(runfile, startfile)
+        apply_with(scene, with_plugins)
+        guard_out_dir(scene, Path(out_dir), overwrite)
     run = Run(scene, out_dir=out_dir)
+    run.checkpoint_every = every
     summary = run.run()
     if summary.get("stopped"):
-        sys.exit(130)
+        sys.exit(143 if str(summary["stopped"]).startswith("terminated") else 130)
+
+
+def checkpoint_interval(text: str | None) -> int | float | None:
+    """``--checkpoint-every``: an int of deformation steps, or a float of
+    seconds from ``30s``, ``10min``, ``2h``."""
+    import re
+
+    if text is None:
+        return None
+    match = re.fullmatch(r"\s*([0-9]+(?:\.[0-9]*)?)\s*(s|min|m|h)?\s*", text, re.ASCII)
+    if match is None or float(match.group(1)) <= 0:
+        raise InputError(f"expected a positive number of steps (500) or a time (90s, 10min, "
+                         f"2h), got {text!r}", field="--checkpoint-every")  # fmt: skip
+    value, unit = match.groups()
+    if unit is None:
+        if "." in value:
+            raise InputError(f"a number of steps is a whole number, got {text!r}",
+                             field="--checkpoint-every")  # fmt: skip
+        return int(value)
+    return float(value) * {"s": 1.0, "m": 60.0, "min": 60.0, "h": 3600.0}[unit]
+
+
+def output_paths(scene, out_dir: Path) -> list[Path]:
+    """Every file a run of ``scene`` may write into ``out_dir``."""
+    name = scene.name
+    names = [f"A{name}.txt", f"B{name}", f"C{name}", f"D{name}", f"E{name}", f"{name}.h5",
+             f"C{name}.emergency", f"C{name}.checkpoint", f"G{name}"]  # fmt: skip
+    names += [f"C{index:03d}-{name}" for index in range(1, len(scene.segments) + 1)]
+    return [out_dir / entry for entry in names]
+
+
+def guard_out_dir(scene, out_dir: Path, overwrite: bool) -> None:
+    """Refuse an output folder where the run would destroy what it should not:
+    a file it starts from (always), or the output of an earlier run of the same
+    name (unless ``overwrite``); and a scene name that is not a plain file name."""
+    name = str(scene.name)
+    if not name or Path(name).name != name or name in (".", "..") or "\\" in name:
+        raise InputError(f"the scene's name {name!r} must be a plain file name (no folders): "
+                         "the output files are named after it",
+                         file=scene.runfile or None, field="name")  # fmt: skip
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        what = "is a file, not a folder" if out_dir.is_file() else "cannot be made"
+        raise InputError(f"{what} ({exc.strerror})", file=str(out_dir), field="--out") from None
+    paths = output_paths(scene, out_dir)
+    inputs = {Path(p).resolve(): p for p in (scene.runfile, scene.startfile) if p}
+    for path in paths:
+        if path.resolve() in inputs:
+            raise InputError(
+                f"the run would overwrite its own input {inputs[path.resolve()]} in --out; "
+                "give another --out (or rename the input file)", file=str(path), field="--out",
+            )  # fmt: skip
+    held = [p.name for p in paths[:2] + paths[5:6] if p.exists()]
+    if held and not overwrite:
+        raise InputError(
+            f"holds the output of an earlier run named {name!r} ({', '.join(held)}); give "
+            "another --out, --overwrite to replace it, or --resume to continue it",
+            file=str(out_dir), field="--out",
+        )  # fmt: skip
+
+
+def find_restart(where: Path):
+    """The restart file ``--resume`` continues: ``where`` itself, or the
+    resumable C-file in the folder ``where`` whose state is furthest along."""
+    from oval_core.formats.restart import read_cfile
+
+    if where.is_file():
+        candidates = [where]
+    elif where.is_dir():
+        candidates = sorted(set(where.glob("C*.checkpoint")) | set(where.glob("C*.emergency"))
+                            | set(where.glob("C[0-9][0-9][0-9]-*")))  # fmt: skip
+    else:
+        raise InputError("no such folder or restart file", file=str(where), field="--resume")
+    found = []
+    for path in candidates:
+        restart = read_cfile(path)
+        if restart["source"].get("name") and restart["scalars"]["resumable"]:
+            found.append(restart)
+    if not found:
+        raise InputError(
+            "holds no restart file a run can resume (C<name>.checkpoint, C<name>.emergency "
+            "after Ctrl-C or SIGTERM, or C<iii>-<name> of idump); a file kept when the numbers "
+            "went bad starts a new run with istart = 3 instead",
+            file=str(where), field="--resume",
+        )  # fmt: skip
+    names = sorted({r["source"]["name"] for r in found})
+    if len(names) > 1:
+        raise InputError(f"holds restart files of several runs ({', '.join(names)}); give "
+                         "the restart file itself to --resume", file=str(where),
+                         field="--resume")  # fmt: skip
+    return max(found, key=lambda r: (r["scalars"]["step_count"], r["path"].endswith("point")))
+
+
+def resume_scene(where: str):
+    """The scene of a stopped run and its output folder, from ``--resume``."""
+    import json
+
+    from oval_core.formats.restart import scene_digest
+    from oval_core.formats.runfile import read_runfile
+    from oval_core.scene import Scene
+
+    restart = find_restart(Path(where))
+    source = restart["source"]
+    runfile = source.get("runfile", "")
+    if not runfile or not Path(runfile).is_file():
+        raise InputError(f"the run's RunFile or scene {runfile or '?'} is gone; resume needs "
+                         "the path it came from", file=restart["path"],
+                         field="--resume")  # fmt: skip
+    if Path(runfile).suffix == ".toml":
+        scene = load_scene(runfile, None)
+    else:
+        params, segments = read_runfile(runfile)
+        scene = Scene(name=source["name"], params=params, segments=segments,
+                      assembly=restart["assembly"], runfile=runfile,
+                      startfile=source.get("startfile", ""))  # fmt: skip
+    if scene_digest(scene) != source.get("scene_digest"):
+        raise InputError(
+            f"{runfile} changed since the restart file was written, so it no longer describes "
+            "the path to continue; to follow a new path from this state, start a run with "
+            "istart = 3 and this C-file as the StartFile", file=restart["path"], field="--resume",
+        )  # fmt: skip
+    scene.name = source["name"]
+    scene.plugins = json.loads(source["plugins"])
+    scene.assembly = restart["assembly"]
+    restart["resume"] = True
+    scene.restart = restart
+    click.echo(f"resuming {scene.name} from {restart['path']} (segment "
+               f"{restart['scalars']['istep']}, {restart['scalars']['step_count']} steps done)")
+    return scene, str(Path(restart["path"]).parent)
 
 
 @main.command("plugins")

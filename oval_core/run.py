@@ -136,6 +136,13 @@ class Run:
         self.progress_total = None
         self.restarted_after_segment = 0
         self.damping_overlap = 0.0
+        # where the run stands on its path (saved in restart files, for --resume)
+        self.since_output = 0  # deformation steps since the last output record
+        self.segment_complete = True  # segment istep has ended (or none began)
+        self.resume_point = None  # (segment, complete) when resuming a stopped run
+        self.resume_records = None  # output records the resumed run had written
+        #: periodic checkpoints: an int of deformation steps or a float of seconds
+        self.checkpoint_every = None
         self._rebuild(first=True)
         if scene.restart is not None:
             from oval_core.formats.restart import restore
@@ -695,17 +702,22 @@ class Run:
         self._snapshot()
         from oval_core.formats.restart import capture
 
-        self._good = capture(self)  # what an emergency restart file will hold
+        # what an emergency restart file will hold: it starts new runs, but
+        # resuming the same path from it would blow up again
+        self._good = capture(self, resumable=False)
         record = self.macro()
         self.last_record = record
         self.registry.hook.oval_output(run=self, record=record)
         self.iout += 1
+        self.since_output = 0
         self.acc[A_LOOPS] = 0.0
         self.acc[A_DSTEPS] = 0.0
 
     # ------------------------------------------------------------- segments
     def _start_segment(self, index: int, segment) -> int:
         dim = self.dim
+        self.segment_complete = False
+        self.since_output = 0
         for c, digit in enumerate(segment.icontr):
             r, s = COMPONENTS[c]
             active = r < dim and s < dim
@@ -846,38 +858,41 @@ class Run:
 
     # ------------------------------------------------------------------ loop
     def run(self) -> dict:
-        """Run every segment; return the summary (also given to oval_run_end)."""
+        """Run every segment; return the summary (also given to oval_run_end).
+
+        A run resumed from a restart file (``oval run --resume``, see
+        :func:`oval_core.formats.restart.restore`) starts at the segment and
+        step it stopped at and appends to the output files it had written.
+        """
         self.out_dir.mkdir(parents=True, exist_ok=True)
+        lock = lock_out_dir(self.out_dir)
         hook = self.registry.hook
         started = time.perf_counter()
         stopped = None
-        self._interrupted = False
-        previous = signal.getsignal(signal.SIGINT)
-        if threading.current_thread() is threading.main_thread():
-            # Ctrl-C sets a flag; the loop stops at the end of the kernel batch,
-            # never in the middle of a compile or of a file being written. A
-            # second Ctrl-C stops at once.
-            def interrupt(signum, frame):
-                if self._interrupted:
-                    signal.signal(signal.SIGINT, signal.default_int_handler)
-                    raise KeyboardInterrupt
-                self._interrupted = True
-
-            signal.signal(signal.SIGINT, interrupt)
+        previous = self._catch_signals()
         if self.scene.restart is None:
             # the kinetic energy the run starts with (rmsvel, or velocities a
             # caller set), for the energy balance and the runaway guard
             kinetic = 0.5 * np.sum(self.mass * np.sum(self.vel**2, axis=1))
             kinetic += 0.5 * np.sum(self.inertia * self.omega**2)
             self.knrgy0 = float(kinetic) / self.V0
+        resume = self.resume_point
+        self._last_checkpoint = (time.perf_counter(), self.step_count)
         try:
             hook.oval_run_start(run=self)
-            self._output()
+            if resume is None:
+                self._output()
             for index, segment in enumerate(self.scene.segments, start=1):
+                if resume is not None and (index < resume[0] or (index == resume[0] and resume[1])):
+                    continue  # done before the run stopped
                 self.istep = index
-                self._start_segment(index, segment)
-                hook.oval_segment_start(run=self, segment=segment, index=index)
+                if resume is not None and index == resume[0]:
+                    self.segment_complete = False  # continue it where it stopped
+                else:
+                    self._start_segment(index, segment)
+                    hook.oval_segment_start(run=self, segment=segment, index=index)
                 self._run_segment(segment)
+                self.segment_complete = True
                 hook.oval_segment_end(run=self, segment=segment, index=index)
                 if segment.idump:
                     from oval_core.formats.restart import write_cfile
@@ -885,14 +900,63 @@ class Run:
                     write_cfile(self.out_dir / f"C{index:03d}-{self.scene.name}", self)
         except KeyboardInterrupt:
             path = self.write_emergency(good=False)
-            stopped = "interrupted by the user" + (f"; restart file {path}" if path else "")
+            cause = ("terminated (SIGTERM)" if self._interrupted == "SIGTERM"
+                     else "interrupted by the user")  # fmt: skip
+            stopped = cause + (f"; restart file {path}" if path else "")
+            if path:
+                stopped += f" (continue it with: oval run --resume {self.out_dir})"
         except SimulationError as exc:
             stopped = str(exc)
             self._finish(started, stopped)
             raise
         finally:
-            signal.signal(signal.SIGINT, previous)
+            for signum, handler in previous.items():
+                signal.signal(signum, handler)
+            lock.close()
         return self._finish(started, stopped)
+
+    def _catch_signals(self) -> dict:
+        """Ctrl-C (SIGINT) and a batch scheduler's SIGTERM set a flag; the loop
+        stops at the end of the kernel batch, never in the middle of a compile
+        or of a file being written, and leaves a restart file. A second signal
+        stops at once. Returns the handlers to put back."""
+        self._interrupted = False
+        if threading.current_thread() is not threading.main_thread():
+            return {}
+        previous = {}
+        for signum, name in ((signal.SIGINT, "SIGINT"), (signal.SIGTERM, "SIGTERM")):
+
+            def interrupt(got, frame, name=name):
+                if self._interrupted:
+                    signal.signal(got, signal.SIG_DFL if got == signal.SIGTERM
+                                  else signal.default_int_handler)  # fmt: skip
+                    raise KeyboardInterrupt
+                self._interrupted = name
+
+            previous[signum] = signal.getsignal(signum)
+            signal.signal(signum, interrupt)
+        return previous
+
+    def _checkpoint_due(self) -> int | None:
+        """Steps the next batch may take before a periodic checkpoint
+        (``checkpoint_every``: an int of deformation steps, or a float of
+        wall-clock seconds); None when none is asked for. Writes the
+        checkpoint ``C<name>.checkpoint`` when one is due."""
+        every = self.checkpoint_every
+        if not every:
+            return None
+        at, steps = self._last_checkpoint
+        if isinstance(every, int):
+            left = steps + every - self.step_count
+        else:
+            left = 1 if time.perf_counter() - at < every else 0
+        if left > 0:
+            return left if isinstance(every, int) else None
+        from oval_core.formats.restart import write_cfile
+
+        write_cfile(self.out_dir / f"C{self.scene.name}.checkpoint", self)
+        self._last_checkpoint = (time.perf_counter(), self.step_count)
+        return every if isinstance(every, int) else None
 
     def _finish(self, started: float, stopped) -> dict:
         wall = time.perf_counter() - started
@@ -917,29 +981,82 @@ class Run:
 
     def _run_segment(self, segment) -> None:
         ipts = max(1, segment.ipts)
-        since_output = 0
         kernel = self.kernel
         per_step = bool(self.registry.hook.oval_after_step.get_hookimpls())
         rbound_max = float(self.bound_r.max())
         while True:
-            batch = ipts - since_output
+            batch = ipts - self.since_output
+            due = self._checkpoint_due()
+            if due is not None:
+                batch = min(batch, due)
             if per_step:
                 batch = 1
             status, done = kernel.run_steps(self.kernel_state(), batch, rbound_max)
             self.step_count += done
+            self.since_output += done
             if self._interrupted:
                 raise KeyboardInterrupt
-            since_output += done
             if per_step and done:
                 self.registry.hook.oval_after_step(run=self)
             if status == kernel.REBUILD:
                 self._rebuild()
                 continue
             self._check(status)
-            if since_output >= ipts:
+            if self.since_output >= ipts:
                 self._output()
-                since_output = 0
             if status == kernel.GOAL:
-                if since_output:
+                if self.since_output:
                     self._output()
                 return
+
+
+class _OutDirLock:
+    """An exclusive lock on an output folder, held while a run writes there."""
+
+    def __init__(self, handle) -> None:
+        self.handle = handle
+
+    def close(self) -> None:
+        if self.handle is not None:
+            self.handle.close()  # closing the file releases the lock
+            self.handle = None
+
+    def __enter__(self) -> _OutDirLock:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def lock_out_dir(out_dir: Path) -> _OutDirLock:
+    """Lock ``out_dir`` for one run (the file ``.oval-lock`` in it), or raise
+    InputError naming the process that holds it: two runs writing into one
+    folder would interleave their files. The operating system drops the lock
+    when the process ends, however it ends (kill -9 included)."""
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover  (Windows: no advisory locks)
+        return _OutDirLock(None)
+    path = Path(out_dir) / ".oval-lock"
+    try:
+        handle = open(path, "a+", encoding="ascii")
+    except OSError as exc:
+        raise InputError(f"cannot write in the output folder: {exc.strerror}",
+                         file=str(out_dir), field="--out") from exc  # fmt: skip
+    try:
+        fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        handle.seek(0)
+        holder = handle.read().strip() or "unknown"
+        handle.close()
+        raise InputError(
+            f"another oval run (process {holder}) is writing into this folder; give each run "
+            "its own --out", file=str(out_dir), field="--out",
+        ) from None  # fmt: skip
+    import os
+
+    handle.seek(0)
+    handle.truncate()
+    handle.write(f"{os.getpid()}\n")
+    handle.flush()
+    return _OutDirLock(handle)

@@ -106,6 +106,14 @@ def _header_line(path: str, lines: list[str], number: int, names: tuple[str, ...
     return tokens
 
 
+#: the message for a binary file given where a text D-file belongs
+BINARY_STARTFILE = (
+    "is a binary file, not a text D-file: an OVAL (Fortran unformatted) E- or C-file, which "
+    "oval cannot read, as its layout depends on OVAL's compiler and machine; have OVAL write a "
+    "D-file of the assembly (iend = 1) and start from that"
+)
+
+
 def _header_real(path: str, token: str, number: int, name: str) -> float:
     value = fortran_real(token)
     if value is None:
@@ -300,11 +308,15 @@ def read_dfile(path: str | Path) -> Assembly:
     path = Path(path)
     source = str(path)
     try:
-        text = path.read_text(encoding="utf-8", errors="replace")
+        raw = path.read_bytes()
     except FileNotFoundError:
         raise InputError("file not found", file=source) from None
     except IsADirectoryError:
         raise InputError("expected a D-file, got a directory", file=source) from None
+    if b"\0" in raw[:4096]:
+        raise InputError(BINARY_STARTFILE, file=source)
+    # utf-8-sig: an editor's byte-order mark is not part of kshape
+    text = raw.decode("utf-8-sig", errors="replace")
     lines = [line.rstrip("\r") for line in text.split("\n")]
     if lines and lines[-1] == "":
         lines.pop()

@@ -67,6 +67,11 @@ def read_startfile(startfile, istart: int, runfile: str, line: int | None):
                 file=runfile, line=line, field="istart",
             )  # fmt: skip
         return read_dfile(path), None
+    if not is_hdf5 and path.is_file() and b"\0" in path.read_bytes()[:4096]:
+        from oval_core.formats.dfile import BINARY_STARTFILE
+
+        raise InputError(BINARY_STARTFILE.replace("not a text D-file", "not oval's HDF5 "
+                         f"{ISTART_KINDS[istart]}-file"), file=str(path))  # fmt: skip
     if not is_hdf5 and path.exists():
         raise InputError(
             f"istart = {istart} reads a binary {ISTART_KINDS[istart]}-file, but {path} is text; "

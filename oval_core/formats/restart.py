@@ -40,6 +40,14 @@ STATE_ARRAYS = (
 #: scalars of the run
 STATE_SCALARS = ("n_candidates", "nupd", "iout", "step_count", "V0", "pnrgy0", "knrgy0", "dt",
                  "rho", "istep", "damping_overlap")  # fmt: skip
+#: where the run stood on its path, for ``oval run --resume``: the deformation
+#: steps since the last output record, whether segment ``istep`` was complete,
+#: and whether the state may be resumed at all (not a blow-up's last good state).
+#: Files written before these existed read them as "at a segment end".
+RESUME_SCALARS = {"since_output": 0, "segment_complete": 1, "resumable": 1}
+#: arrays a C-file carries beside STATE_ARRAYS (the control plugin's
+#: parameters); older files lack them
+OPTIONAL_ARRAYS = ("cparams",)
 
 
 def _atomic(path: Path, write) -> Path:
@@ -91,12 +99,49 @@ def write_efile(path, assembly: Assembly) -> Path:
     return _atomic(path, write)
 
 
-def capture(run) -> dict:
-    """Copies of the state a C-file holds (to write later, e.g. after a blow-up)."""
+def capture(run, resumable: bool = True) -> dict:
+    """Copies of the state a C-file holds (to write later, e.g. after a blow-up).
+
+    ``resumable`` is False for a state kept as the last good one before the
+    numbers went bad: it starts new runs (istart = 3) but ``--resume``
+    refuses it, as the same path from it would blow up again.
+    """
+    names = STATE_ARRAYS + tuple(n for n in OPTIONAL_ARRAYS if hasattr(run, n))
+    scalars = {name: getattr(run, name) for name in STATE_SCALARS}
+    for name, default in RESUME_SCALARS.items():
+        scalars[name] = int(getattr(run, name, default))
+    scalars["resumable"] = int(resumable)
     return {
-        "arrays": {name: np.array(getattr(run, name), copy=True) for name in STATE_ARRAYS},
-        "scalars": {name: getattr(run, name) for name in STATE_SCALARS},
+        "arrays": {name: np.array(getattr(run, name), copy=True) for name in names},
+        "scalars": scalars,
     }
+
+
+def _source(run) -> dict:
+    """The attributes that say which scene a C-file continues."""
+    import json
+
+    scene = run.scene
+    # runfile: the RunFile, or the TOML scene (which names its StartFile)
+    source = {"runfile": "", "startfile": "", "name": str(scene.name)}
+    for key in ("runfile", "startfile"):
+        value = str(getattr(scene, key, "") or "")
+        source[key] = str(Path(value).resolve()) if value else ""
+    source["plugins"] = json.dumps(scene.plugins, sort_keys=True)
+    source["scene_digest"] = scene_digest(scene)
+    return source
+
+
+def scene_digest(scene) -> str:
+    """A digest of the files that define a scene's path (RunFile or TOML scene):
+    a resumed run refuses a path that changed since the restart file was written."""
+    import hashlib
+
+    digest = hashlib.sha256()
+    value = getattr(scene, "runfile", "") or ""
+    if value and Path(value).is_file():
+        digest.update(Path(value).read_bytes())
+    return digest.hexdigest()
 
 
 def write_cfile(path, run, state: dict | None = None) -> Path:
@@ -109,6 +154,8 @@ def write_cfile(path, run, state: dict | None = None) -> Path:
         h5.attrs["kind"] = "C"
         h5.attrs["shape"] = run.shape.name
         h5.attrs["contact"] = run.contact.name
+        for key, value in _source(run).items():
+            h5.attrs[f"source_{key}"] = value
         _write_assembly(h5.create_group("assembly"), run.scene.assembly)
         group = h5.create_group("state")
         for name, value in state["arrays"].items():
@@ -149,18 +196,35 @@ def read_cfile(path) -> dict:
             raise InputError("an E-file holds no run state; use istart = 2 for it",
                              file=str(path), field="istart")  # fmt: skip
         state = h5["state"]
+        arrays = {name: state[name][()] for name in STATE_ARRAYS}
+        arrays.update({name: state[name][()] for name in OPTIONAL_ARRAYS if name in state})
+        scalars = {name: state.attrs[name].item() for name in STATE_SCALARS}
+        for name, default in RESUME_SCALARS.items():
+            scalars[name] = int(state.attrs[name]) if name in state.attrs else default
+        source = {key[len("source_"):]: str(value) for key, value in h5.attrs.items()
+                  if key.startswith("source_")}  # fmt: skip
         return {
             "assembly": _read_assembly(h5["assembly"], path),
             "shape": str(h5.attrs["shape"]),
             "contact": str(h5.attrs["contact"]),
-            "arrays": {name: state[name][()] for name in STATE_ARRAYS},
-            "scalars": {name: state.attrs[name].item() for name in STATE_SCALARS},
+            "arrays": arrays,
+            "scalars": scalars,
+            "source": source,
             "path": str(path),
+            "resume": False,
         }
 
 
 def restore(run, restart: dict) -> None:
-    """Put a C-file's state into a freshly built ``run`` of the same assembly."""
+    """Put a C-file's state into a freshly built ``run`` of the same assembly.
+
+    By default (OVAL's istart = 3) the RunFile is the new run's path: its
+    segments start from this state, each with its own targets. With
+    ``restart["resume"]`` (``oval run --resume``) the run continues the path
+    it came from at the segment and step it stopped at: the whole parameter
+    and counter blocks, the control targets with the servo's integral terms
+    and the control parameters come back as they were.
+    """
     arrays = restart["arrays"]
     if arrays["pos"].shape != run.pos.shape:
         raise InputError(
@@ -174,8 +238,12 @@ def restore(run, restart: dict) -> None:
             f"contact.{run.contact.name}",
             file=restart["path"],
         )
+    resume = bool(restart.get("resume"))
     for name, value in arrays.items():
-        if name == "fpar":
+        if resume:
+            setattr(run, name, np.ascontiguousarray(value))
+            continue
+        if name in ("fpar", "cparams"):
             continue  # derived from the RunFile and the segment
         if name == "ipar":
             # only the counters that carry over: steps since the neighbour
@@ -189,3 +257,11 @@ def restore(run, restart: dict) -> None:
                  "damping_overlap"):  # fmt: skip
         setattr(run, name, scalars.get(name, 0.0))
     run.restarted_after_segment = int(scalars["istep"])
+    run.resume_point = None
+    if resume:
+        run.istep = int(scalars["istep"])
+        run.since_output = int(scalars["since_output"])
+        run.segment_complete = bool(scalars["segment_complete"])
+        # the writers keep the records the stopped run wrote up to this state
+        run.resume_records = int(scalars["iout"])
+        run.resume_point = (run.istep, run.segment_complete)

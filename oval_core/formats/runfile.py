@@ -46,11 +46,13 @@ __all__ = [
 
 # --------------------------------------------------------------------------- numbers
 
-_INT_RE = re.compile(r"[+-]?\d+")
+# ASCII digits only: Python's \d and int() also take ２ and ०, which Fortran
+# (and a user's eye) do not read as numbers
+_INT_RE = re.compile(r"[+-]?[0-9]+")
 # Fortran reals: a mantissa with an optional point, then an optional exponent
 # with a letter (E, D, Q, either case) or, as Fortran writes three-digit
 # exponents, a bare sign (``1.0-120``).
-_REAL_RE = re.compile(r"([+-]?(?:\d+\.?\d*|\.\d+))(?:[eEdDqQ]([+-]?\d+)|([+-]\d+))?")
+_REAL_RE = re.compile(r"([+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+))(?:[eEdDqQ]([+-]?[0-9]+)|([+-][0-9]+))?")
 
 
 def fortran_int(token: str) -> int | None:

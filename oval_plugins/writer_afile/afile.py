@@ -176,6 +176,18 @@ class AFileWriter(WriterPlugin):
     def oval_run_start(self, run) -> None:
         path = self.path_for(run)
         path.parent.mkdir(parents=True, exist_ok=True)
+        records = getattr(run, "resume_records", None)
+        if records is not None and path.exists():
+            # a resumed run: keep the head and the records written up to the
+            # restart state, drop any written after it, and go on appending
+            lines = keep_lines(path, len(HEADER_KEYS) + (1 + records if records else 0))
+            handle = open(path, "a", encoding="utf-8", newline="\n")
+            labels = None
+            if records and len(lines) > len(HEADER_KEYS):
+                labels = lines[len(HEADER_KEYS)].rstrip("\n").split("\t")
+                labels = labels[len(standard_columns(int(run.dim))):]
+            self._open[id(run)] = [handle, int(run.dim), labels]
+            return
         handle = open(path, "w", encoding="utf-8", newline="\n")
         handle.write("\n".join(header_lines(run)) + "\n")
         handle.flush()
@@ -201,6 +213,17 @@ class AFileWriter(WriterPlugin):
         if entry[2] is None:  # no record came: still leave a complete table head
             self._write_labels(entry, None)
         entry[0].close()
+
+
+def keep_lines(path: Path, count: int) -> list[str]:
+    """Cut the file at ``path`` after its first ``count`` lines (a resumed run
+    drops what the stopped one wrote after its restart state); return them."""
+    import os
+
+    with open(path, "rb") as handle:
+        lines = handle.readlines()[:count]
+    os.truncate(path, sum(len(line) for line in lines))
+    return [line.decode("utf-8") for line in lines]
 
 
 def _parse_header_value(key: str, text: str):

@@ -219,6 +219,18 @@ class BFileWriter(WriterPlugin):
     def oval_run_start(self, run) -> None:
         path = self.path_for(run)
         path.parent.mkdir(parents=True, exist_ok=True)
+        records = getattr(run, "resume_records", None)
+        if records is not None and path.exists():
+            # a resumed run keeps the header and the records up to its restart
+            # state, drops any written after it, and appends
+            import os
+
+            keep = 1 + records * len(layout(run.dim))
+            with open(path, "rb") as old:
+                size = sum(len(line) for line in old.readlines()[:keep])
+            os.truncate(path, size)
+            self._files[id(run)] = (open(path, "a", encoding="utf-8", newline="\n"), run.dim)
+            return
         handle = open(path, "w", encoding="utf-8", newline="\n")
         startfile = Path(str(getattr(run.scene, "startfile", "") or "")).name
         handle.write(format_header(run.dim, startfile) + "\n")
