@@ -72,9 +72,9 @@ from oval_core.kernels.slots import (  # the one table of kernel slots
     I_SIZE,
     I_STIFF,
 )
-from oval_core.kernels.state import Cell, Contacts, Control, KernelState, Particles
+from oval_core.kernels.state import Cell, Contacts, Control, KernelState, Particles, Walls
 from oval_core.registry import Registry
-from oval_core.scene import COMPONENTS, Scene
+from oval_core.scene import COMPONENTS, Scene, implied_boundary
 
 COMPONENT_NAMES = ("11", "22", "33", "12", "13", "23")
 
@@ -98,7 +98,13 @@ class Run:
         plugins = dict(scene.plugins)
         self.shape = self._load("shape", plugins.get("shape"))
         self.contact = self._load("contact", plugins.get("contact", "linear"))
-        self.boundary = self._load("boundary", plugins.get("boundary", "periodic"))
+        boundary = plugins.get("boundary", "periodic")
+        if boundary == "periodic":
+            # OVAL's own inputs (iflexc, nplatn) choose the boundary, where its plugin is found
+            implied = implied_boundary(scene)
+            if f"boundary.{implied}" in self.registry.found:
+                boundary = implied
+        self.boundary = self._load("boundary", boundary)
         self.control = self._load("control", plugins.get("control", "servo"))
         self.body = self._load("body", plugins["body"]) if plugins.get("body") else None
         writers = list(plugins.get("writers", ["afile", "bfile", "screen"]))
@@ -358,14 +364,43 @@ class Run:
             dim=self.dim,
             body=modules.get("body"),
             owners=owners,
+            walls=bool(getattr(self.boundary, "walls", False)),
         )
         self.kernel = compose(plan)
         self.bparams = np.ascontiguousarray(self.boundary.parameters(self), dtype=np.float64)
+        self._build_walls()
         self.fparams = (
             np.ascontiguousarray(self.body.parameters(self), dtype=np.float64)
             if self.body is not None
             else np.zeros(1)
         )
+
+    def _build_walls(self) -> None:
+        """The boundary's rigid walls (none for periodic sides): the boundary
+        places them (it may move the particles into the cell and widen the
+        reference cell to the walls), says which directions keep periodic
+        images, and the walls get their contact state, with the contact
+        model's parameters at the wall friction ``frictw`` (§8.1.17)."""
+        import dataclasses
+
+        boundary = self.boundary
+        nwall = int(boundary.wall_count(self)) if getattr(boundary, "walls", False) else 0
+        wparams = self.mparams
+        if nwall:
+            boundary.place_walls(self)
+            self.V0 = self.cell_volume()
+            self.fpar[F_V0] = self.V0
+            extra = self.scene.plugin_params.get(f"contact.{self.contact.name}", {})
+            wall_params = dataclasses.replace(self.params, frict=self.params.frictw)
+            wparams = np.ascontiguousarray(self.contact.parameters(wall_params, extra),
+                                           dtype=np.float64)  # fmt: skip
+        self.periodic = np.ascontiguousarray(boundary.periodic_axes(self), dtype=np.int64)
+        width = self.contact.history_size + 1
+        self.walls = Walls(
+            plane=np.zeros((nwall, 6)), hist=np.zeros((self.n * nwall, width)),
+            flag=np.zeros(self.n * nwall, dtype=np.int8), force=np.zeros((nwall, 3)),
+            wparams=wparams,
+        )  # fmt: skip
 
     def _assign_random_velocities(self) -> None:
         """Random initial velocities of rms ``rmsvel`` (manual §8.1.23–24).
@@ -436,7 +471,7 @@ class Run:
             nb_j = np.zeros(capacity, dtype=np.int64)
             nb_k = np.zeros((capacity, 3), dtype=np.int64)
             count = neighbours.find_pairs(
-                self.pos, H, self.bound_r, self.skin, self.dim, start, nb_j, nb_k
+                self.pos, H, self.bound_r, self.skin, self.dim, start, nb_j, nb_k, self.periodic
             )
             if count <= capacity:
                 break
@@ -477,7 +512,7 @@ class Run:
         control = Control(self.ctrl_mask, self.ctrl_rate, self.target, self.cparams)
         return KernelState(
             particles, contacts, cell, control, self.mparams, self.bparams, self.fparams,
-            self.fpar, self.ipar, self.acc if acc is None else acc,
+            self.fpar, self.ipar, self.acc if acc is None else acc, self.walls,
         )  # fmt: skip
 
     def advance(self, steps: int) -> tuple[int, int]:

@@ -161,3 +161,38 @@ class Scene:
     startfile: str = ""
     #: restart state (from a C-file, istart=3); None for D-/E-file starts
     restart: dict | None = None
+
+
+#: iflexc digit → the boundary plugin that makes it (manual §8.2.8)
+IFLEXC_BOUNDARIES = {1: "tight_fitting", 2: "tight_fitting", 3: "tight_fitting",
+                     4: "tight_fitting", 5: "tight_fitting", 9: "rigid_flat"}  # fmt: skip
+
+
+def implied_boundary(scene: Scene) -> str:
+    """The boundary plugin OVAL's own inputs choose: external particles when
+    ``nplatn`` > 0, the plugin of the ``iflexc`` digits of the path
+    otherwise (periodic when every segment has 0).
+
+    Raises InputError for a digit the dimension cannot have (tight-fitting
+    boundaries, 1–5, are 2D only), naming the file, the segment's line and
+    ``iflexc``.
+    """
+    from oval_core.errors import InputError
+
+    if scene.params.nplatn:
+        return "external_particles"
+    wanted = set()
+    for segment in scene.segments:
+        digits = {d for d in divmod(segment.iflexc, 10) if d}
+        if scene.assembly.dim == 3 and digits - {9}:
+            raise InputError(
+                f"iflexc = {segment.iflexc}: tight-fitting boundaries (digits 1-5) are 2D only "
+                "(manual §8.2.8); a 3D assembly takes 0, 9, 90 or 99",
+                file=scene.runfile or None, line=segment.line, field="iflexc",
+            )  # fmt: skip
+        wanted |= {IFLEXC_BOUNDARIES[d] for d in digits if d in IFLEXC_BOUNDARIES}
+    if "rigid_flat" in wanted:  # walls with anything else: rigid_flat says what it cannot do
+        return "rigid_flat"
+    if len(wanted) == 1:
+        return wanted.pop()
+    return "periodic"

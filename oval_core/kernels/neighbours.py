@@ -9,6 +9,10 @@ one pair are two entries (OVAL allowed one contact per pair, §14.7).
 
 A pair is a candidate when the gap between its bounding circles/spheres is
 below ``skin`` (``sep`` × the smallest radius, RunFile line 19).
+
+A direction closed by walls (``periodic[d] == 0``, manual §7.3) has no
+images: pairs are sought only inside the cell, whose walls keep the
+particles between fractional coordinates 0 and 1 in that direction.
 """
 
 import math
@@ -36,11 +40,12 @@ def _consider(pos, H, bound_r, skin, i, j, kx, ky, kz, count, nb_j, nb_k):
 
 
 @njit(cache=True)
-def find_pairs(pos, H, bound_r, skin, dim, start, nb_j, nb_k):
+def find_pairs(pos, H, bound_r, skin, dim, start, nb_j, nb_k, periodic):
     """Fill the CSR candidate list; return the number of entries.
 
     ``start`` (n+1,) gets the first entry of each particle i; entries hold
-    ``j > i`` and the image shift. When the return value exceeds
+    ``j > i`` and the image shift. ``periodic`` (3,) int64 is 1 for each
+    direction with periodic images, 0 for one closed by walls. When the return value exceeds
     ``nb_j.shape[0]`` nothing beyond the capacity was written and the caller
     must grow the arrays and call again.
     """
@@ -61,7 +66,7 @@ def find_pairs(pos, H, bound_r, skin, dim, start, nb_j, nb_k):
     reach = np.zeros(3, dtype=np.int64)
     for d in range(dim):
         width = 1.0 / math.sqrt(Hinv[d, 0] ** 2 + Hinv[d, 1] ** 2 + Hinv[d, 2] ** 2)
-        reach[d] = int(math.ceil(cutoff / width))
+        reach[d] = int(math.ceil(cutoff / width)) if periodic[d] else 0
     small = False
     for d in range(dim):
         if nbin[d] < 3:
@@ -96,11 +101,13 @@ def find_pairs(pos, H, bound_r, skin, dim, start, nb_j, nb_k):
         for d in range(3):
             if d < dim:
                 s = Hinv[d, 0] * pos[i, 0] + Hinv[d, 1] * pos[i, 1] + Hinv[d, 2] * pos[i, 2]
-                w = math.floor(s)
+                w = math.floor(s) if periodic[d] else 0
                 wrap[i, d] = w
-                c = int((s - w) * nbin[d])
+                c = int(math.floor((s - w) * nbin[d]))
                 if c >= nbin[d]:
                     c = nbin[d] - 1
+                if c < 0:  # a particle pressed slightly through a wall
+                    c = 0
                 cell_of[i, d] = c
         flat = (cell_of[i, 0] * nbin[1] + cell_of[i, 1]) * nbin[2] + cell_of[i, 2]
         nxt[i] = head[flat]
@@ -123,6 +130,8 @@ def find_pairs(pos, H, bound_r, skin, dim, start, nb_j, nb_k):
             elif cx >= nbin[0]:
                 cx -= nbin[0]
                 mx = 1
+            if mx != 0 and periodic[0] == 0:
+                continue
             for dy in range(-1, 2):
                 cy = cell_of[i, 1] + dy
                 my = 0
@@ -132,6 +141,8 @@ def find_pairs(pos, H, bound_r, skin, dim, start, nb_j, nb_k):
                 elif cy >= nbin[1]:
                     cy -= nbin[1]
                     my = 1
+                if my != 0 and periodic[1] == 0:
+                    continue
                 for dz in range(-rz, rz + 1):
                     cz = cell_of[i, 2] + dz
                     mz = 0
@@ -141,6 +152,8 @@ def find_pairs(pos, H, bound_r, skin, dim, start, nb_j, nb_k):
                     elif cz >= nbin[2]:
                         cz -= nbin[2]
                         mz = 1
+                    if mz != 0 and periodic[2] == 0:
+                        continue
                     j = head[(cx * nbin[1] + cy) * nbin[2] + cz]
                     while j >= 0:
                         if j > i:

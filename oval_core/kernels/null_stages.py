@@ -1,8 +1,8 @@
 """Empty stages, composed when a scene selects no plugin for them.
 
-The composed kernel does not even call them (``HAS_BODY`` is False), so a
-scene without body forces pays nothing for the stage; they exist so that
-the composed module's names are always defined.
+The composed kernel does not even call them (``HAS_BODY`` and ``HAS_WALLS``
+are False), so a scene without body forces or walls pays nothing for those
+stages; they exist so that the composed module's names are always defined.
 """
 
 from numba import njit
@@ -12,3 +12,15 @@ from numba import njit
 def body_forces(particles, cell, fparams, dt):
     """No body force."""
     return 0.0
+
+
+@njit(cache=True)
+def wall_planes(hcell, bparams, plane):
+    """No walls."""
+    return 0
+
+
+@njit(cache=True)
+def wall_contact(params, orient, i, nx, ny, nz, distance):
+    """No walls: never touching."""
+    return False, 0.0, 0.0, 0.0, 0.0, 0.0

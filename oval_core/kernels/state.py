@@ -42,10 +42,20 @@ Cell = namedtuple("Cell", "H0 F Fdot F_build stress stiff")
 #: state; ``cparams`` the control plugin's parameters
 Control = namedtuple("Control", "mask rate target cparams")
 
+#: rigid walls (manual §7.3), w walls: ``plane`` (w, 6) a point of each wall
+#: and its unit normal into the assembly (set every step by the boundary's
+#: ``wall_planes`` from the present cell), ``hist`` (n·w, H) the contact
+#: model's history of particle i against wall k in row i·w + k (its last
+#: column: energy dissipated by sliding), ``flag`` (n·w,) int8 0 open, 1
+#: sticking, 2 sliding, ``force`` (w, 3) the force each wall exerts on the
+#: particles (last step), ``wparams`` the contact model's parameters with
+#: the wall friction ``frictw``; w = 0 (empty arrays) without walls
+Walls = namedtuple("Walls", "plane hist flag force wparams")
+
 #: everything one call of the kernel needs; ``mparams``, ``bparams`` and
 #: ``fparams`` are the contact, boundary and body-force plugins' parameters;
 #: ``fpar``, ``ipar`` (int64) and ``acc`` are indexed by :mod:`.slots`
 KernelState = namedtuple(
     "KernelState",
-    "particles contacts cell control mparams bparams fparams fpar ipar acc",
+    "particles contacts cell control mparams bparams fparams fpar ipar acc walls",
 )

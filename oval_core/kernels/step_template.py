@@ -19,6 +19,10 @@ pair contacts       :func:`pair_contacts` → ``branch_vector``,  core, with
                                                                 shape,
                                                                 contact
 boundary            ``boundary_interactions``                   boundary
+walls               :func:`wall_contacts` → ``wall_planes``,    core, with
+                    ``wall_contact``, ``contact_force``         boundary,
+                                                                shape,
+                                                                contact
 body forces         ``body_forces``                             body (or
                                                                 none)
 control             ``cell_rate``                               control
@@ -91,7 +95,8 @@ from oval_core.kernels.slots import (
 
 # --- composed imports: replaced per scene by oval_core.compose ---
 # rotate, contact_force, reset_history, pair_contact, branch_vector,
-# boundary_interactions, body_forces, cell_rate, DIM, HAS_BODY
+# boundary_interactions, wall_planes, wall_contact, body_forces, cell_rate,
+# DIM, HAS_BODY, HAS_WALLS
 # --- end of composed imports ---
 
 # IEEE-safe fast-math: allow contraction and reassociation, keep NaN/Inf
@@ -298,6 +303,115 @@ def add_stiffness(stiff, nx, ny, nz, bx, by, bz, kn, kt):
             stiff[a, b] += (kn * na2 + kt * (1.0 - na2)) * (b_c[b] * b_c[b])
 
 
+#: a wall has infinite mass: the contact model's reduced mass of the pair
+#: (for contact damping) is the particle's, to 1e-15
+WALL_MASS = 1e15
+
+
+@njit(cache=True, fastmath=FAST)
+def wall_contacts(p, walls, cell, bparams, fpar, acc, L, need_stiff, move):
+    """Stage 2b, rigid walls (manual §7.3): every particle against every wall
+    at its surface, through the shape's ``wall_contact`` and the scene's
+    contact model with the wall friction ``frictw`` (§8.1.17).
+
+    A wall is a body of infinite mass whose points move with the mean field
+    (a wall point x moves at L·x, so the walls follow F); the velocity of
+    the particle's contact point relative to the wall is u + ω × a − L·a (u
+    the fluctuating velocity, a the arm from the centre to the contact
+    point on the wall). The wall's force f adds f ⊗ a to the stress sum (the
+    moment about the centre of a force from outside, as −f ⊗ l is a pair's),
+    so V σ:L is the walls' work and the energy balance closes. With ``move``
+    False (an evaluation for output) the walls' history is left as it was.
+    Returns the number of wall contacts.
+    """
+    pos, vel, omega, force, torque = p.pos, p.vel, p.omega, p.force, p.torque
+    mass, params, orient = p.mass, p.params, p.orient
+    plane, hist, flag, wforce = walls.plane, walls.hist, walls.flag, walls.force
+    nwall = plane.shape[0]
+    dt = fpar[F_DT]
+    H = matmul3(cell.F, cell.H0)
+    hcell = (H[0, 0], H[0, 1], H[0, 2], H[1, 0], H[1, 1], H[1, 2], H[2, 0], H[2, 1], H[2, 2])
+    wall_planes(hcell, bparams, plane)
+    if not move:
+        saved_hist = hist.copy()
+        saved_flag = flag.copy()
+    dissipation = hist.shape[1] - 1
+    stress, stiff = cell.stress, cell.stiff
+    pot = slide = viscc = 0.0
+    count = 0
+    for k in range(nwall):
+        px, py, pz = plane[k, 0], plane[k, 1], plane[k, 2]
+        nx, ny, nz = plane[k, 3], plane[k, 4], plane[k, 5]
+        fwx = fwy = fwz = 0.0
+        for i in range(pos.shape[0]):
+            distance = (pos[i, 0] - px) * nx + (pos[i, 1] - py) * ny + (pos[i, 2] - pz) * nz
+            touching, overlap, ax, ay, az, rcurv = wall_contact(
+                params, orient, i, nx, ny, nz, distance
+            )
+            e = i * nwall + k
+            if not touching:
+                if flag[e] != 0:
+                    reset_history(hist, e)
+                    hist[e, dissipation] = 0.0
+                    flag[e] = 0
+                continue
+            # the particle's contact point relative to the wall's: u + ω × a − L·a
+            if DIM == 3:
+                wx, wy, wz = omega[i, 0], omega[i, 1], omega[i, 2]
+                vx = vel[i, 0] + wy * az - wz * ay - (L[0, 0] * ax + L[0, 1] * ay + L[0, 2] * az)
+                vy = vel[i, 1] + wz * ax - wx * az - (L[1, 0] * ax + L[1, 1] * ay + L[1, 2] * az)
+                vz = vel[i, 2] + wx * ay - wy * ax - (L[2, 0] * ax + L[2, 1] * ay + L[2, 2] * az)
+            else:
+                wz = omega[i, 2]
+                vx = vel[i, 0] - wz * ay - (L[0, 0] * ax + L[0, 1] * ay)
+                vy = vel[i, 1] + wz * ax - (L[1, 0] * ax + L[1, 1] * ay)
+                vz = 0.0
+            vn = vx * nx + vy * ny + vz * nz
+            fn, ftx, fty, ftz, sliding, energy, dslide, dvisc, kn, kt, fvisc = contact_force(
+                overlap, rcurv, WALL_MASS * mass[i], mass[i], vn, vx - vn * nx, vy - vn * ny,
+                vz - vn * nz, nx, ny, nz, hist, e, dt, walls.wparams,
+            )  # fmt: skip
+            flag[e] = 2 if sliding else 1
+            fx = fn * nx + ftx
+            fy = fn * ny + fty
+            fz = fn * nz + ftz if DIM == 3 else 0.0
+            force[i, 0] += fx
+            force[i, 1] += fy
+            torque[i, 2] += ax * fy - ay * fx
+            stress[0, 0] += fx * ax
+            stress[0, 1] += fx * ay
+            stress[1, 0] += fy * ax
+            stress[1, 1] += fy * ay
+            if DIM == 3:
+                force[i, 2] += fz
+                torque[i, 0] += ay * fz - az * fy
+                torque[i, 1] += az * fx - ax * fz
+                stress[0, 2] += fx * az
+                stress[1, 2] += fy * az
+                stress[2, 0] += fz * ax
+                stress[2, 1] += fz * ay
+                stress[2, 2] += fz * az
+            if need_stiff:
+                add_stiffness(stiff, nx, ny, nz, ax, ay, az, kn, kt)
+            fwx += fx
+            fwy += fy
+            fwz += fz
+            pot += energy
+            if dslide > 0.0:
+                slide += dslide
+                hist[e, dissipation] += dslide
+            viscc += dvisc
+            count += 1
+        wforce[k, 0], wforce[k, 1], wforce[k, 2] = fwx, fwy, fwz
+    acc[A_POT] += pot
+    acc[A_SLIDE] += slide
+    acc[A_VISCC] += viscc
+    if not move:
+        hist[:, :] = saved_hist
+        flag[:] = saved_flag
+    return count
+
+
 @njit(cache=True, fastmath=FAST)
 def add_body_forces(force, body):
     """Stage 3, body forces: the plugin's per-particle forces join the contacts'."""
@@ -484,11 +598,15 @@ def step(state, deform, move, record):
     need_balance = record or ipar[I_ALGORI] == 2
     L = mean_field_gradient(cell.F, cell.Fdot, deform)
     clear_forces(p.force, p.torque, cell.stress, cell.stiff, need_stiff)
-    # 1 pair contacts, 2 boundary interactions, 3 body forces
+    # 1 pair contacts, 2 boundary interactions (and walls), 3 body forces
     worst, ratio, fsum, viscsum = pair_contacts(
         p, state.contacts, cell, state.mparams, fpar, acc, L, need_stiff, need_balance, record
     )
     acc[A_NBOUNDARY] = boundary_interactions(p, cell, state.bparams, dt, record)
+    if HAS_WALLS:
+        acc[A_NBOUNDARY] += wall_contacts(
+            p, state.walls, cell, state.bparams, fpar, acc, L, need_stiff, move
+        )
     if HAS_BODY:
         body_forces(p, cell, state.fparams, dt)
         add_body_forces(p.force, p.body)

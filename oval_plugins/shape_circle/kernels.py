@@ -30,3 +30,15 @@ def pair_contact(params, orient, i, j, bx, by, bz):
         -arm_j * nx, -arm_j * ny, 0.0,
         ri * rj / reach,
     )  # fmt: skip
+
+
+@njit(cache=True)
+def wall_contact(params, orient, i, nx, ny, nz, distance):
+    """Disk i against a rigid wall (manual §7.3) whose unit normal ``n``
+    points into the assembly, its centre ``distance`` from the wall: the
+    penetration r − distance, the arm to the contact point on the wall
+    (−distance·n) and the disk's radius as the radius of curvature."""
+    r = params[i, 0]
+    if distance >= r:
+        return False, 0.0, 0.0, 0.0, 0.0, 0.0
+    return True, r - distance, -distance * nx, -distance * ny, 0.0, r

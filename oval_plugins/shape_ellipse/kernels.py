@@ -232,3 +232,31 @@ def _solve(bx, by, d2, ai, bi, eix, eiy, rho_min_i, rho_max_i,
         mx - bx, my - by, 0.0,
         rho_i * rho_j / (rho_i + rho_j), deep, not converged,
     )  # fmt: skip
+
+
+@njit(cache=True)
+def wall_contact(params, orient, i, nx, ny, nz, distance):
+    """Ellipse i against a rigid wall (manual §7.3) whose unit normal ``n``
+    points into the assembly, its centre ``distance`` from the wall.
+
+    The deepest point is the support point towards the wall, u = −n:
+    s = (a² (u·e) e + b² (u·f) f) / h(u), h(u) = sqrt(a² (u·e)² + b² (u·f)²);
+    the penetration is h − distance, the contact point the foot of s on the
+    wall (arm s + penetration·n), the radius of curvature there a² b² / h³.
+    """
+    a = params[i, P_MAJOR]
+    if distance >= a:  # the bounding circle clears the wall
+        return False, 0.0, 0.0, 0.0, 0.0, 0.0
+    b = params[i, P_MINOR]
+    ex, ey = orient[i, 1], orient[i, 2]
+    ue = -(nx * ex + ny * ey)  # u·e, u·f with u = −n
+    uf = -(-nx * ey + ny * ex)
+    h = math.sqrt(a * a * ue * ue + b * b * uf * uf)
+    overlap = h - distance
+    if overlap <= 0.0:
+        return False, 0.0, 0.0, 0.0, 0.0, 0.0
+    se = a * a * ue / h
+    sf = b * b * uf / h
+    ax = se * ex - sf * ey + overlap * nx
+    ay = se * ey + sf * ex + overlap * ny
+    return True, overlap, ax, ay, 0.0, a * a * b * b / (h * h * h)

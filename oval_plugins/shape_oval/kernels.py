@@ -264,3 +264,48 @@ def _all_pairs(bx, by,
     if not found or best <= 0.0:
         return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     return True, best, bnx, bny, 0.0, pix, piy, 0.0, pix - bx, piy - by, 0.0, brc
+
+
+@njit(cache=True)
+def wall_contact(params, orient, i, nx, ny, nz, distance):
+    """Four-arc oval i against a rigid wall (manual §7.3) whose unit normal
+    ``n`` points into the assembly, its centre ``distance`` from the wall.
+
+    The deepest point is the support point towards the wall, u = −n, on the
+    arc whose span holds u (by the oval's symmetry, worked in the quadrant
+    of |u·e|, |u·f| and signed back): centre + r·u on a round arc, the
+    splice corner on a flat side. The penetration is its distance along u
+    less ``distance``, the contact point its foot on the wall, the radius of
+    curvature the arc's.
+    """
+    if distance >= params[i, P_BOUND]:  # the bounding circle clears the wall
+        return False, 0.0, 0.0, 0.0, 0.0, 0.0
+    ex, ey = orient[i, 1], orient[i, 2]
+    ue = -(nx * ex + ny * ey)  # u·e, u·f with u = −n
+    uf = -(-nx * ey + ny * ex)
+    se = 1.0 if ue >= 0.0 else -1.0
+    sf = 1.0 if uf >= 0.0 else -1.0
+    qe, qf = abs(ue), abs(uf)
+    # the splice normal in this quadrant: n·e = sin β, n·f = cos β
+    me, mf = params[i, P_COS_END], params[i, P_COS_SIDE]
+    flat = params[i, P_FLAT]
+    x_end, y_side = params[i, P_X_END], params[i, P_Y_SIDE]
+    r_end, r_side = params[i, P_R_END], params[i, P_R_SIDE]
+    if qe >= me:  # the end arc's span
+        if flat == 1.0:  # a flat end: its corner, on the side arc
+            pe, pf, rcurv = r_side * me, y_side + r_side * mf, r_side
+        else:
+            pe, pf, rcurv = x_end + r_end * qe, r_end * qf, r_end
+    else:  # the side arc's span
+        if flat == 2.0:  # a flat side: its corner, on the end arc
+            pe, pf, rcurv = x_end + r_end * me, r_end * mf, r_end
+        else:
+            pe, pf, rcurv = r_side * qe, y_side + r_side * qf, r_side
+    overlap = pe * qe + pf * qf - distance
+    if overlap <= 0.0:
+        return False, 0.0, 0.0, 0.0, 0.0, 0.0
+    pe *= se
+    pf *= sf
+    ax = pe * ex - pf * ey + overlap * nx
+    ay = pe * ey + pf * ex + overlap * ny
+    return True, overlap, ax, ay, 0.0, rcurv

@@ -29,3 +29,15 @@ def pair_contact(params, orient, i, j, bx, by, bz):
         -arm_j * nx, -arm_j * ny, -arm_j * nz,
         ri * rj / reach,
     )  # fmt: skip
+
+
+@njit(cache=True)
+def wall_contact(params, orient, i, nx, ny, nz, distance):
+    """Sphere i against a rigid wall (manual §7.3) whose unit normal ``n``
+    points into the assembly, its centre ``distance`` from the wall: the
+    penetration r − distance, the arm to the contact point on the wall
+    (−distance·n) and the sphere's radius as the radius of curvature."""
+    r = params[i, 0]
+    if distance >= r:
+        return False, 0.0, 0.0, 0.0, 0.0, 0.0
+    return True, r - distance, -distance * nx, -distance * ny, -distance * nz, r
