@@ -49,8 +49,14 @@ class Stop:
             run._interrupted = "SIGTERM"
 
 
+def with_archive(runfile, startfile):
+    scene = load_scene(str(runfile), str(startfile))
+    scene.plugins["writers"] = [*scene.plugins["writers"], "hdf5"]
+    return scene
+
+
 def whole_run(tmp_path, runfile, startfile):
-    run = Run(load_scene(str(runfile), str(startfile)), out_dir=tmp_path / "whole")
+    run = Run(with_archive(runfile, startfile), out_dir=tmp_path / "whole")
     summary = run.run()
     assert summary["stopped"] is None
     return run
@@ -73,7 +79,7 @@ def test_resume_after_sigterm_mid_segment_continues_bit_for_bit(tmp_path, startf
     runfile = path_file(tmp_path)
     whole = whole_run(tmp_path, runfile, startfile)
     out = tmp_path / "stopped"
-    first = Run(load_scene(str(runfile), str(startfile)), out_dir=out)
+    first = Run(with_archive(runfile, startfile), out_dir=out)
     first.registry.manager.register(Stop(at=4))
     summary = first.run()
     assert summary["stopped"].startswith("terminated (SIGTERM)")
@@ -86,6 +92,13 @@ def test_resume_after_sigterm_mid_segment_continues_bit_for_bit(tmp_path, startf
         assert np.array_equal(getattr(again, name), getattr(whole, name)), name
     for letter in ("APath.txt", "BPath"):
         assert rows(out / letter) == rows(tmp_path / "whole" / letter), letter
+    from oval_plugins.writer_hdf5.archive import read_archive
+
+    resumed, reference = read_archive(out / "Path.h5"), read_archive(tmp_path / "whole" / "Path.h5")
+    assert resumed["attrs"]["status"] == "finished"
+    for key, series in reference["macro"].items():
+        if key not in ("extra",):
+            assert np.array_equal(resumed["macro"][key], series), key
 
 
 def test_resume_after_kill_from_a_checkpoint_drops_the_records_after_it(tmp_path, startfile):

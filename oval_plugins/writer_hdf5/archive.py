@@ -70,6 +70,10 @@ class _Archive:
     def __init__(self, run) -> None:
         self.path = archive_path(run)
         self.path.parent.mkdir(parents=True, exist_ok=True)
+        records = getattr(run, "resume_records", None)
+        if records is not None and self.path.exists():
+            self._reopen(run, int(records))
+            return
         self.file = h5py.File(self.path, "w")
         self.count = 0
         self.snapshots = 0
@@ -114,6 +118,27 @@ class _Archive:
             scale.make_scale(axis)
             scale.attrs["description"] = f"{axis} of a 3x3 tensor, 1-based as in the manual"
         self.snap_group = self.file.create_group("snapshots")
+        self.file.flush()
+
+    def _reopen(self, run, records: int) -> None:
+        """A resumed run (``oval run --resume``): keep the records and snapshots
+        up to its restart state, drop those written after it, append."""
+        self.file = h5py.File(self.path, "r+")
+        self.macro = self.file["macro"]
+        self.extra = self.macro["extra"]
+        self.snap_group = self.file["snapshots"]
+        self.count = min(records, int(self.macro["record"].shape[0]))
+        for group in (self.macro, self.extra):
+            for key, dataset in group.items():
+                if isinstance(dataset, h5py.Dataset) and key not in ("row", "col"):
+                    dataset.resize((self.count, *dataset.shape[1:]))
+        for key in list(self.snap_group):
+            if int(self.snap_group[key].attrs.get("record", -1)) >= self.count:
+                del self.snap_group[key]
+        self.snapshots = len(self.snap_group)
+        settings = run.scene.plugin_params.get("writer.hdf5", {}) or {}
+        self.every = int(settings.get("snapshot_every", 0) or 0)
+        self.file.attrs["status"] = "running"
         self.file.flush()
 
     # ---- time series
