@@ -16,6 +16,11 @@ holds them to it.
 * Scenes and runs: :class:`Scene`, :class:`Assembly`,
   :class:`RunParameters`, :class:`Segment`, :class:`Run`,
   :class:`Registry`.
+* For notebooks and scripts (also offered by the ``oval`` package):
+  :func:`run` (a :class:`Result`), :func:`read`, :func:`pack` (a
+  :class:`Packed`), :func:`plot`; :class:`Snapshot` for micro data.
+  ``Scene`` and ``Segment`` are :mod:`oval_core.scene_api`'s: the core's
+  dataclasses with loaders, ``use`` and readable segment keywords.
 * Formats: the RunFile, D-file, TOML scene and restart readers and writers.
 * Analysis (what writers and plots read): ``contact_table``, ``fabric``,
   ``particle_graph``, ``Graph``, ``snapshot``, ``write_snapshot``,
@@ -44,15 +49,8 @@ from oval_core.contracts import (
 )
 from oval_core.errors import InputError, OvalError, PluginError, SimulationError, user_errors
 from oval_core.hookspecs import hookimpl
-from oval_core.scene import (
-    COMPONENTS,
-    IMODEL_PLUGINS,
-    KSHAPE_PLUGINS,
-    Assembly,
-    RunParameters,
-    Scene,
-    Segment,
-)
+from oval_core.scene import COMPONENTS, IMODEL_PLUGINS, KSHAPE_PLUGINS, Assembly, RunParameters
+from oval_core.scene_api import Scene, Segment
 from oval_core.writer import WriterPlugin
 
 __all__ = [
@@ -80,6 +78,8 @@ _LAZY_MODULES = {
     "oval_core.plotting.svg": ["Canvas", "Layout", "fmt", "nice_number", "rms", "sign_colour",
                                "tint", "hex_colour", "BLUE", "RED", "ARROW_LENGTH_D50"],
     "oval_core.kernels.placement": ["first_free"],
+    "oval_core.actions": ["run", "pack", "plot", "Packed"],
+    "oval_core.result": ["read", "Result", "Snapshot", "MACRO_FIELDS"],
 }  # fmt: skip
 #: modules offered whole, by the name they have here
 _LAZY_WHOLE = {"plot_data": "oval_core.plotting.data"}
