@@ -1,0 +1,507 @@
+"""Contact of two ovoids (manual §9.1.1, §9.2.5, Fig. 2; Kuhn 2003).
+
+An ovoid is the four-arc oval of ``shape.oval`` revolved about its height
+axis a (body z): the two arcs that cross a become spherical **caps**
+(radius ``r_cap``, centre ``y_cap·a`` on the axis), the two that cross the
+equator a **torus** (tube radius ``r_torus`` about a centre circle of
+radius ``x_torus`` in the equatorial plane; ``x_torus`` < 0 for prolate
+ovoids: the tube's centre lies across the axis). The caps hold the outward
+normals n with |n·a| ≥ cos β, the torus the others.
+
+Everything follows from the support function, which depends on c = n·a only:
+
+    h(c) = y_cap |c| + r_cap                 |c| ≥ cos β   (cap)
+    h(c) = x_torus √(1 − c²) + r_torus        |c| ≤ cos β   (torus)
+
+and the surface point of normal n is the *core point* C(n) plus r(n)·n,
+with C = sign(c)·y_cap·a on a cap and C = x_torus·(n − c a)/√(1 − c²) on
+the torus. Two ovoids i and j (j's centre at b) overlap by
+
+    g(n) = h_i(n·a_i) + h_j(−n·a_j) − n·b
+
+along n, and the penetration depth is min over n of g (positive: touching;
+any n with g ≤ 0 separates them). The critical points of g are the pairs of
+pieces (cap or torus of i, cap or torus of j) whose core points C_i(n) and
+b + C_j(−n) lie on one line along n, with n in both pieces' spans; there
+g = r_i + r_j − |b + C_j − C_i|:
+
+* **cap–cap**: both core points fixed: n = D/|D|, closed form;
+* **cap–torus**: a point and a circle: the core point on the circle lies
+  in the plane through the axis and the point, closed form (two
+  candidates, the near and the far side);
+* **torus–torus**: two circles: Newton's method on the sphere for g's
+  torus–torus piece (analytic gradient and Hessian in the tangent plane,
+  a step limited to 0.5 rad, halved until g does not grow), from the
+  branch direction, at most ``SWEEP_CAP`` sweeps.
+
+Which critical point: the one with the smallest g (2D: see shape.oval). The
+Minkowski difference of the two bodies has no radius of curvature below
+c = r_min,i + r_min,j, so a ball of that radius rolls inside it: a critical
+point with 0 < g < c is the global minimum of g (the distance from b to the
+difference's boundary). The fast path solves the pieces that b/|b| falls in,
+follows the resulting normal to the pieces it falls in (``FAST_TRIES``
+times), and stops at a qualifying critical point with g < c; otherwise all
+nine piece pairs are solved (torus–torus from several starts) and the
+smallest qualifying g is taken.
+
+``pair_contact`` returns the contract's tuple; :func:`contact_with_sweeps`
+adds the number of torus–torus sweeps and whether the cap was hit, which
+:func:`sweep_statistics` gathers for the ``sweep`` column (§11).
+"""
+
+import math
+
+import numpy as np
+from numba import njit
+
+# params columns (built by oval_plugins.shape_ovoid.Ovoid.build)
+P_HALF_WIDTH = 0  # transverse (revolved) half-width w, D-file field 1
+P_RATIO = 1  # axial half-height / w, D-file field 2
+P_R_CAP = 2  # radius of the two spherical caps
+P_Y_CAP = 3  # centre of the +a cap on the axis (signed; < 0 for oblate ovoids)
+P_R_TORUS = 4  # tube radius of the torus
+P_X_TORUS = 5  # radius of the torus's centre circle (signed; < 0 for prolate)
+P_COS_BETA = 6  # the caps hold the normals with |n·a| >= cos β
+P_BOUND = 7  # bounding radius max(w, h)
+P_R_MIN = 8  # the smaller of r_cap and r_torus
+P_HALF_HEIGHT = 9  # axial half-height h
+N_PARAMS = 10
+
+# slack on the span tests: a normal on a splice belongs to both pieces (the
+# surface is C¹ there, so both give the same g)
+SPAN_SLACK = 1e-10
+FAST_TRIES = 4
+SWEEP_CAP = 40  # torus–torus Newton sweeps before giving up on a start
+SWEEP_TOL = 1e-14  # a Newton step below this (radians) has converged
+MAX_STEP = 0.5  # radians: the longest Newton step on the sphere
+
+# pieces
+CAP_UP = 1
+CAP_DOWN = -1
+TORUS = 0
+
+
+@njit(cache=True, inline="always")
+def axis_of(orient, i):
+    """The body's axis a = R(q) e_z from its unit quaternion (w, x, y, z)."""
+    w, x, y, z = orient[i, 0], orient[i, 1], orient[i, 2], orient[i, 3]
+    return 2.0 * (x * z + w * y), 2.0 * (y * z - w * x), 1.0 - 2.0 * (x * x + y * y)
+
+
+@njit(cache=True, inline="always")
+def _piece(c, cos_beta):
+    if c >= cos_beta:
+        return CAP_UP
+    if c <= -cos_beta:
+        return CAP_DOWN
+    return TORUS
+
+
+@njit(cache=True, inline="always")
+def _support(c, y_cap, r_cap, x_torus, r_torus, cos_beta):
+    """h(c), the support value of the ovoid along a normal with n·a = c."""
+    ac = abs(c)
+    if ac >= cos_beta:
+        return y_cap * ac + r_cap
+    return x_torus * math.sqrt(max(0.0, 1.0 - c * c)) + r_torus
+
+
+@njit(cache=True, inline="always")
+def _overlap(nx, ny, nz, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si, sj):
+    """g(n) = h_i(n·a_i) + h_j(−n·a_j) − n·b; ``si``/``sj`` are the shape tuples."""
+    ci = nx * aix + ny * aiy + nz * aiz
+    cj = -(nx * ajx + ny * ajy + nz * ajz)
+    return (_support(ci, si[0], si[1], si[2], si[3], si[4])
+            + _support(cj, sj[0], sj[1], sj[2], sj[3], sj[4])
+            - (nx * bx + ny * by + nz * bz))  # fmt: skip
+
+
+@njit(cache=True, inline="always")
+def _in_piece(c, piece, cos_beta):
+    """Whether a normal with n·a = c lies in ``piece`` (with the splice slack)."""
+    if piece == CAP_UP:
+        return c >= cos_beta - SPAN_SLACK
+    if piece == CAP_DOWN:
+        return c <= -cos_beta + SPAN_SLACK
+    return abs(c) <= cos_beta + SPAN_SLACK
+
+
+@njit(cache=True, inline="always")
+def _core(nx, ny, nz, ax, ay, az, piece, y_cap, x_torus):
+    """The core point C(n) of a body (relative to its centre) in ``piece``."""
+    if piece != TORUS:
+        s = y_cap * piece
+        return s * ax, s * ay, s * az
+    c = nx * ax + ny * ay + nz * az
+    rx, ry, rz = nx - c * ax, ny - c * ay, nz - c * az
+    length = math.sqrt(rx * rx + ry * ry + rz * rz)
+    if length == 0.0:
+        return 0.0, 0.0, 0.0
+    k = x_torus / length
+    return k * rx, k * ry, k * rz
+
+
+@njit(cache=True, inline="always")
+def _tangent_basis(nx, ny, nz):
+    """Two unit vectors completing n to an orthonormal frame."""
+    if abs(nx) < 0.9:
+        ux, uy, uz = 0.0, nz, -ny
+    else:
+        ux, uy, uz = -nz, 0.0, nx
+    inv = 1.0 / math.sqrt(ux * ux + uy * uy + uz * uz)
+    ux, uy, uz = ux * inv, uy * inv, uz * inv
+    return ux, uy, uz, ny * uz - nz * uy, nz * ux - nx * uz, nx * uy - ny * ux
+
+
+@njit(cache=True, inline="always")
+def _tt_value(nx, ny, nz, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, xi, xj):
+    """The torus–torus piece of g, less the constant r_i + r_j."""
+    ci = nx * aix + ny * aiy + nz * aiz
+    cj = nx * ajx + ny * ajy + nz * ajz
+    return (xi * math.sqrt(max(0.0, 1.0 - ci * ci)) + xj * math.sqrt(max(0.0, 1.0 - cj * cj))
+            - (nx * bx + ny * by + nz * bz))  # fmt: skip
+
+
+@njit(cache=True)
+def torus_torus(nx, ny, nz, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, xi, xj):
+    """Newton's method on the sphere for the torus–torus piece of g,
+    f(n) = x_i √(1 − (n·a_i)²) + x_j √(1 − (n·a_j)²) − n·b, from n.
+
+    Gradient and Hessian in the tangent plane (e1, e2) at n: with the
+    Euclidean G = −x_i c_i/s_i a_i − x_j c_j/s_j a_j − b and
+    H = −x_i/s_i³ a_i a_iᵀ − x_j/s_j³ a_j a_jᵀ, the Riemannian gradient is
+    (G·e_k) and Hessian e_kᵀ H e_l − (n·G) δ_kl. Where that Hessian is not
+    positive definite the step is the gradient's, scaled by 1/|n·G|. The
+    step is limited to ``MAX_STEP`` radians and halved (up to 30 times)
+    until f does not grow. Returns (nx, ny, nz, sweeps, converged)."""
+    value = _tt_value(nx, ny, nz, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, xi, xj)
+    for sweep in range(1, SWEEP_CAP + 1):
+        ci = nx * aix + ny * aiy + nz * aiz
+        cj = nx * ajx + ny * ajy + nz * ajz
+        si2 = 1.0 - ci * ci
+        sj2 = 1.0 - cj * cj
+        if si2 < 1e-16 or sj2 < 1e-16:
+            return nx, ny, nz, sweep, False  # on an axis: not a torus normal
+        si = math.sqrt(si2)
+        sj = math.sqrt(sj2)
+        ki = -xi * ci / si
+        kj = -xj * cj / sj
+        gx = ki * aix + kj * ajx - bx
+        gy = ki * aiy + kj * ajy - by
+        gz = ki * aiz + kj * ajz - bz
+        ngrad = nx * gx + ny * gy + nz * gz
+        e1x, e1y, e1z, e2x, e2y, e2z = _tangent_basis(nx, ny, nz)
+        g1 = gx * e1x + gy * e1y + gz * e1z
+        g2 = gx * e2x + gy * e2y + gz * e2z
+        hi = -xi / (si2 * si)
+        hj = -xj / (sj2 * sj)
+        ai1 = aix * e1x + aiy * e1y + aiz * e1z
+        ai2 = aix * e2x + aiy * e2y + aiz * e2z
+        aj1 = ajx * e1x + ajy * e1y + ajz * e1z
+        aj2 = ajx * e2x + ajy * e2y + ajz * e2z
+        h11 = hi * ai1 * ai1 + hj * aj1 * aj1 - ngrad
+        h12 = hi * ai1 * ai2 + hj * aj1 * aj2
+        h22 = hi * ai2 * ai2 + hj * aj2 * aj2 - ngrad
+        det = h11 * h22 - h12 * h12
+        if h11 > 0.0 and det > 1e-300:
+            v1 = -(h22 * g1 - h12 * g2) / det
+            v2 = -(h11 * g2 - h12 * g1) / det
+        else:
+            scale = 1.0 / max(abs(ngrad), 1e-300)
+            v1 = -g1 * scale
+            v2 = -g2 * scale
+        step = math.sqrt(v1 * v1 + v2 * v2)
+        if step > MAX_STEP:
+            v1 *= MAX_STEP / step
+            v2 *= MAX_STEP / step
+            step = MAX_STEP
+        if step < SWEEP_TOL:
+            return nx, ny, nz, sweep, True
+        for _ in range(30):
+            tx = nx + v1 * e1x + v2 * e2x
+            ty = ny + v1 * e1y + v2 * e2y
+            tz = nz + v1 * e1z + v2 * e2z
+            inv = 1.0 / math.sqrt(tx * tx + ty * ty + tz * tz)
+            tx, ty, tz = tx * inv, ty * inv, tz * inv
+            trial = _tt_value(tx, ty, tz, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, xi, xj)
+            # a step whose gain is below round-off is taken (it converges)
+            if trial <= value + 1e-15 * (abs(value) + abs(bx) + abs(by) + abs(bz)):
+                break
+            v1 *= 0.5
+            v2 *= 0.5
+            step *= 0.5
+        nx, ny, nz, value = tx, ty, tz, trial
+        if step < 1e-9:
+            # quadratic convergence: the next step would be below round-off
+            return nx, ny, nz, sweep, True
+    return nx, ny, nz, SWEEP_CAP, False
+
+
+@njit(cache=True, inline="always")
+def _cap_torus(px, py, pz, ax, ay, az, x_torus, r_sum, sign):
+    """Critical points of a cap (core point P, relative to the torus body's
+    centre) against a torus (axis a, centre circle radius ``x_torus``).
+
+    The circle's core point Q lies in the plane of a and P: Q = ±x_torus·u
+    with u the radial direction of P. ``sign`` is +1 when n runs from the
+    torus body to the cap body (the torus's outward normal is n), −1 when
+    it runs from the cap body to the torus body. Returns the candidate with
+    the smaller g that is consistent (its normal's radial part points along
+    u for Q = x_torus·u), as (ok, nx, ny, nz, g, qx, qy, qz)."""
+    along = px * ax + py * ay + pz * az
+    rx, ry, rz = px - along * ax, py - along * ay, pz - along * az
+    rho = math.sqrt(rx * rx + ry * ry + rz * rz)
+    if rho > 0.0:
+        ux, uy, uz = rx / rho, ry / rho, rz / rho
+    else:  # P on the axis: every point of the circle is critical; take one
+        ux, uy, uz, _, _, _ = _tangent_basis(ax, ay, az)
+    best_ok = False
+    best = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    for side in (1.0, -1.0):
+        # Q = side·x_torus·u; the torus normal (P − Q)/|P − Q| has radial part
+        # (rho − side·x_torus)·u, which must point along side·u
+        radial = rho - side * x_torus
+        if radial * side <= 0.0:
+            continue
+        qx, qy, qz = side * x_torus * ux, side * x_torus * uy, side * x_torus * uz
+        dx, dy, dz = px - qx, py - qy, pz - qz
+        dist = math.sqrt(dx * dx + dy * dy + dz * dz)
+        if dist == 0.0:
+            continue
+        g = r_sum - dist
+        if not best_ok or g < best[3]:
+            best_ok = True
+            best = (sign * dx / dist, sign * dy / dist, sign * dz / dist, g, qx, qy, qz)
+    return best_ok, best[0], best[1], best[2], best[3], best[4], best[5], best[6]
+
+
+@njit(cache=True, inline="always")
+def _solve(pi, pj, nx, ny, nz, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si, sj):
+    """The critical point of g for the pieces ``pi`` of i and ``pj`` of j
+    (j's piece is that of −n), starting from n for torus–torus. Returns
+    (ok, nx, ny, nz, g, sweeps, qualifies): ``ok`` when the piece pair gave
+    a point, ``qualifies`` when its normal lies in both pieces' spans."""
+    yi, rci, xi, rti, cbi = si
+    yj, rcj, xj, rtj, cbj = sj
+    sweeps = 0
+    if pi != TORUS and pj != TORUS:  # cap–cap: sphere against sphere
+        dx = bx + pj * yj * ajx - pi * yi * aix
+        dy = by + pj * yj * ajy - pi * yi * aiy
+        dz = bz + pj * yj * ajz - pi * yi * aiz
+        dist = math.sqrt(dx * dx + dy * dy + dz * dz)
+        ok = dist > 0.0
+        inv = 1.0 / dist if ok else 0.0
+        mx, my, mz, g = dx * inv, dy * inv, dz * inv, rci + rcj - dist
+    elif pi != TORUS:  # i's cap against j's torus; P relative to j's centre
+        px = pi * yi * aix - bx
+        py = pi * yi * aiy - by
+        pz = pi * yi * aiz - bz
+        ok, mx, my, mz, g, _, _, _ = _cap_torus(px, py, pz, ajx, ajy, ajz, xj, rci + rtj, -1.0)
+    elif pj != TORUS:  # i's torus against j's cap; P relative to i's centre
+        px = bx + pj * yj * ajx
+        py = by + pj * yj * ajy
+        pz = bz + pj * yj * ajz
+        ok, mx, my, mz, g, _, _, _ = _cap_torus(px, py, pz, aix, aiy, aiz, xi, rti + rcj, 1.0)
+    else:
+        mx, my, mz, sweeps, ok = torus_torus(nx, ny, nz, bx, by, bz,
+                                             aix, aiy, aiz, ajx, ajy, ajz, xi, xj)  # fmt: skip
+        g = rti + rtj + _tt_value(mx, my, mz, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, xi, xj)
+    qualifies = (ok and _in_piece(mx * aix + my * aiy + mz * aiz, pi, cbi)
+                 and _in_piece(-(mx * ajx + my * ajy + mz * ajz), pj, cbj))  # fmt: skip
+    return ok, mx, my, mz, g, sweeps, qualifies
+
+
+@njit(cache=True, inline="always")
+def _curvature(nx, ny, nz, ax, ay, az, piece, r_cap, r_torus, x_torus, e1x, e1y, e1z, e2x, e2y,
+               e2z):  # fmt: skip
+    """The curvature tensor of a body at normal ±n, in the tangent basis
+    (e1, e2): 1/r_cap on a cap; on the torus 1/r_torus along the meridian
+    and sin φ/ρ along the parallel (ρ the point's distance from the axis)."""
+    if piece != TORUS:
+        k = 1.0 / r_cap
+        return k, 0.0, k
+    tx, ty, tz = ay * nz - az * ny, az * nx - ax * nz, ax * ny - ay * nx  # a × n, |.| = sin φ
+    s = math.sqrt(tx * tx + ty * ty + tz * tz)
+    meridian = 1.0 / r_torus
+    if s == 0.0:
+        return meridian, 0.0, meridian
+    parallel = s / (x_torus + r_torus * s)
+    t1 = (tx * e1x + ty * e1y + tz * e1z) / s
+    t2 = (tx * e2x + ty * e2y + tz * e2z) / s
+    extra = parallel - meridian
+    return meridian + extra * t1 * t1, extra * t1 * t2, meridian + extra * t2 * t2
+
+
+@njit(cache=True, inline="always")
+def _result(nx, ny, nz, g, pi, pj, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si, sj):
+    """The contract's tuple for a contact along n with overlap g."""
+    yi, rci, xi, rti, _ = si
+    yj, rcj, xj, rtj, _ = sj
+    cx, cy, cz = _core(nx, ny, nz, aix, aiy, aiz, pi, yi, xi)
+    radius = rci if pi != TORUS else rti
+    arm = radius - 0.5 * g
+    pxi, pyi, pzi = cx + arm * nx, cy + arm * ny, cz + arm * nz
+    e1x, e1y, e1z, e2x, e2y, e2z = _tangent_basis(nx, ny, nz)
+    a11, a12, a22 = _curvature(nx, ny, nz, aix, aiy, aiz, pi, rci, rti, xi,
+                               e1x, e1y, e1z, e2x, e2y, e2z)  # fmt: skip
+    b11, b12, b22 = _curvature(nx, ny, nz, ajx, ajy, ajz, pj, rcj, rtj, xj,
+                               e1x, e1y, e1z, e2x, e2y, e2z)  # fmt: skip
+    k11, k12, k22 = a11 + b11, a12 + b12, a22 + b22
+    # Hertz's equivalent radius of the relative curvature: 1/√(det K)
+    rcurv = 1.0 / math.sqrt(k11 * k22 - k12 * k12)
+    return (
+        True, g, nx, ny, nz,
+        pxi, pyi, pzi,
+        pxi - bx, pyi - by, pzi - bz,
+        rcurv,
+    )  # fmt: skip
+
+
+_APART = (False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+
+
+@njit(cache=True)
+def contact_with_sweeps(params, orient, i, j, bx, by, bz):
+    """``pair_contact``'s tuple, then the torus–torus sweeps spent, the kind
+    of the contact (0 apart, 1 cap–cap, 2 cap–torus, 3 torus–torus) and
+    whether a torus–torus start hit ``SWEEP_CAP`` without converging."""
+    reach = params[i, P_BOUND] + params[j, P_BOUND]
+    d2 = bx * bx + by * by + bz * bz
+    if d2 >= reach * reach or d2 == 0.0:  # bounding spheres apart
+        return _APART, 0, 0, False
+    aix, aiy, aiz = axis_of(orient, i)
+    ajx, ajy, ajz = axis_of(orient, j)
+    si = (params[i, P_Y_CAP], params[i, P_R_CAP], params[i, P_X_TORUS], params[i, P_R_TORUS],
+          params[i, P_COS_BETA])  # fmt: skip
+    sj = (params[j, P_Y_CAP], params[j, P_R_CAP], params[j, P_X_TORUS], params[j, P_R_TORUS],
+          params[j, P_COS_BETA])  # fmt: skip
+    d = math.sqrt(d2)
+    nx, ny, nz = bx / d, by / d, bz / d
+    if _overlap(nx, ny, nz, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si, sj) <= 0.0:
+        return _APART, 0, 0, False  # b/|b| separates them
+    limit = params[i, P_R_MIN] + params[j, P_R_MIN]
+    sweeps = 0
+    capped = False
+    for _ in range(FAST_TRIES):
+        pi = _piece(nx * aix + ny * aiy + nz * aiz, si[4])
+        pj = _piece(-(nx * ajx + ny * ajy + nz * ajz), sj[4])
+        ok, mx, my, mz, g, spent, qualifies = _solve(
+            pi, pj, nx, ny, nz, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si, sj
+        )
+        sweeps += spent
+        if pi == TORUS and pj == TORUS and not ok:
+            capped = True
+        if not ok:
+            break
+        if qualifies:
+            if g <= 0.0:
+                return _APART, sweeps, 0, capped
+            if g < limit:  # the global minimum (see the module's docstring)
+                kind = 1 if (pi != TORUS and pj != TORUS) else (3 if pi == pj else 2)
+                return (_result(mx, my, mz, g, pi, pj, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz,
+                                si, sj), sweeps, kind, capped)  # fmt: skip
+            break  # deep: search every piece pair
+        if _overlap(mx, my, mz, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si, sj) <= 0.0:
+            return _APART, sweeps, 0, capped
+        nx, ny, nz = mx, my, mz
+    return _all_pieces(nx, ny, nz, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si, sj, d, sweeps,
+                       capped)  # fmt: skip
+
+
+@njit(cache=True)
+def _all_pieces(nx, ny, nz, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si, sj, d, sweeps, capped):
+    """Every piece pair (torus–torus from the branch direction, the last
+    normal tried and the best of the others); the smallest qualifying g."""
+    found = False
+    best_g = 0.0
+    bnx = bny = bnz = 0.0
+    bpi = bpj = 0
+    for pi in (CAP_UP, CAP_DOWN, TORUS):
+        for pj in (CAP_UP, CAP_DOWN, TORUS):
+            if pi == TORUS and pj == TORUS:
+                continue
+            ok, mx, my, mz, g, _, qualifies = _solve(
+                pi, pj, nx, ny, nz, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si, sj
+            )
+            if qualifies and (not found or g < best_g):
+                found, best_g, bnx, bny, bnz, bpi, bpj = True, g, mx, my, mz, pi, pj
+    starts = np.empty((3, 3))
+    starts[0, 0], starts[0, 1], starts[0, 2] = bx / d, by / d, bz / d
+    starts[1, 0], starts[1, 1], starts[1, 2] = nx, ny, nz
+    starts[2, 0], starts[2, 1], starts[2, 2] = bnx, bny, bnz
+    for k in range(3 if found else 2):
+        ok, mx, my, mz, g, spent, qualifies = _solve(TORUS, TORUS, starts[k, 0], starts[k, 1],
+                                                     starts[k, 2], bx, by, bz, aix, aiy, aiz,
+                                                     ajx, ajy, ajz, si, sj)  # fmt: skip
+        sweeps += spent
+        if not ok:
+            capped = True
+        if qualifies and (not found or g < best_g):
+            found, best_g, bnx, bny, bnz, bpi, bpj = True, g, mx, my, mz, TORUS, TORUS
+    if not found or best_g <= 0.0:
+        return _APART, sweeps, 0, capped
+    kind = 1 if (bpi != TORUS and bpj != TORUS) else (3 if bpi == bpj else 2)
+    return (_result(bnx, bny, bnz, best_g, bpi, bpj, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz,
+                    si, sj), sweeps, kind, capped)  # fmt: skip
+
+
+@njit(cache=True)
+def pair_contact(params, orient, i, j, bx, by, bz):
+    """Ovoids i and j with centres ``b`` apart (j's periodic image): the
+    contract's tuple (see the module's docstring), rcurv the equivalent
+    radius 1/√(det K) of the two bodies' summed curvature tensors K."""
+    result, _sweeps, _kind, _capped = contact_with_sweeps(params, orient, i, j, bx, by, bz)
+    return result
+
+
+@njit(cache=True)
+def sweep_statistics(params, orient, first, second, branches):
+    """For the contacts (first[k], second[k]) with branch vectors
+    ``branches[k]``: (touching, torus–torus contacts, their sweeps, contacts
+    where a torus–torus start hit the sweep cap)."""
+    touching = 0
+    torus = 0
+    sweeps = 0
+    capped = 0
+    for k in range(first.shape[0]):
+        result, spent, kind, hit = contact_with_sweeps(params, orient, first[k], second[k],
+                                                       branches[k, 0], branches[k, 1],
+                                                       branches[k, 2])  # fmt: skip
+        if result[0]:
+            touching += 1
+        if kind == 3:
+            torus += 1
+            sweeps += spent
+        if hit and result[0]:
+            capped += 1
+    return touching, torus, sweeps, capped
+
+
+@njit(cache=True)
+def wall_contact(params, orient, i, nx, ny, nz, distance):
+    """Ovoid i against a rigid wall (manual §7.3) whose unit normal ``n``
+    points into the assembly, its centre ``distance`` from the wall: the
+    deepest point is the support point towards the wall, u = −n (core point
+    C(u) + r(u)·u), the penetration h(u·a) − distance, the arm to that
+    point's foot on the wall, and the radius of curvature 1/√(det K) of the
+    surface there (a flat wall adds no curvature)."""
+    if distance >= params[i, P_BOUND]:  # the bounding sphere clears the wall
+        return False, 0.0, 0.0, 0.0, 0.0, 0.0
+    ax, ay, az = axis_of(orient, i)
+    ux, uy, uz = -nx, -ny, -nz
+    y_cap, r_cap = params[i, P_Y_CAP], params[i, P_R_CAP]
+    x_torus, r_torus = params[i, P_X_TORUS], params[i, P_R_TORUS]
+    c = ux * ax + uy * ay + uz * az
+    piece = _piece(c, params[i, P_COS_BETA])
+    support = _support(c, y_cap, r_cap, x_torus, r_torus, params[i, P_COS_BETA])
+    overlap = support - distance
+    if overlap <= 0.0:
+        return False, 0.0, 0.0, 0.0, 0.0, 0.0
+    cx, cy, cz = _core(ux, uy, uz, ax, ay, az, piece, y_cap, x_torus)
+    radius = r_cap if piece != TORUS else r_torus
+    reach = radius - overlap  # from the core point to the wall along u
+    e1x, e1y, e1z, e2x, e2y, e2z = _tangent_basis(ux, uy, uz)
+    k11, k12, k22 = _curvature(ux, uy, uz, ax, ay, az, piece, r_cap, r_torus, x_torus,
+                               e1x, e1y, e1z, e2x, e2y, e2z)  # fmt: skip
+    rcurv = 1.0 / math.sqrt(k11 * k22 - k12 * k12)
+    return True, overlap, cx + reach * ux, cy + reach * uy, cz + reach * uz, rcurv
