@@ -195,6 +195,17 @@ def _forgets_nothing(hist, e):
     pass
 
 
+@njit
+def _never_turned(overlap, rcurv, mass_i, mass_j, vn, vtx, vty, vtz, nx, ny, nz, hist, e, dt,
+                  mparams):  # fmt: skip
+    # keeps the spring in the plane of the first normal it saw (history columns 3–5)
+    if hist[e, 3] == 0.0 and hist[e, 4] == 0.0 and hist[e, 5] == 0.0:
+        hist[e, 3], hist[e, 4], hist[e, 5] = nx, ny, nz
+    r = linear_force(overlap, rcurv, mass_i, mass_j, vn, vtx, vty, vtz, hist[e, 3], hist[e, 4],
+                     hist[e, 5], hist, e, dt, mparams)  # fmt: skip
+    return r
+
+
 def broken_contact(name: str, force=linear_force, reset=linear_reset, **methods) -> Linear:
     module = kernel_module(f"oval_kit_broken_{name}", contact_force=force, reset_history=reset)
     return type(f"Broken_{name}", (Linear,), dict(methods, name=name, kernel_module=module))()
@@ -213,6 +224,8 @@ CONTACT_CASES = [
     ("check_force_continuity", "force continuity at zero overlap", dict(force=_jumps)),
     ("check_stiffness", "stiffness", dict(force=_wrong_kn)),
     ("check_time_step", "time-step consistency", dict(mass_for_time_step=_wrong_mass)),
+    ("check_rotating_contact", "tangential force turns with the contact",
+     dict(force=_never_turned, history_size=6)),
 ]  # fmt: skip
 
 

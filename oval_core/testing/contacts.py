@@ -274,8 +274,11 @@ def check_coulomb_limit(spec: ContactSpec) -> None:
     _require_balance(spec, prop, bodies, start, "an oblique frictional collision")
 
 
-def _force(spec: ContactSpec, mparams, overlap, hist, dt, e=0, vn=0.0, vt=(0.0, 0.0, 0.0)):
-    """``contact_force`` for a contact along x between two of the spec's bodies."""
+def _force(
+    spec: ContactSpec, mparams, overlap, hist, dt, e=0, vn=0.0, vt=(0.0, 0.0, 0.0), n=(1.0, 0, 0)
+):
+    """``contact_force`` for a contact along ``n`` (x by default) between two of
+    the spec's bodies."""
     return spec.kernels.contact_force(
         overlap,
         0.5 * spec.radius,
@@ -285,14 +288,76 @@ def _force(spec: ContactSpec, mparams, overlap, hist, dt, e=0, vn=0.0, vt=(0.0, 
         vt[0],
         vt[1],
         vt[2],
-        1.0,
-        0.0,
-        0.0,
+        float(n[0]),
+        float(n[1]),
+        float(n[2]),
         hist,
         e,
         dt,
         mparams,
     )
+
+
+def _turning_normals(steps: int) -> np.ndarray:
+    """(2·steps, 3) unit normals: from x, 30° about z in ``steps`` steps, then
+    30° about the axis (1, 1, 0)/√2, out of the first plane (a pair of bodies
+    orbiting, then tumbling, about each other)."""
+    angles = np.radians(30.0) * np.arange(1, steps + 1) / steps
+    first = np.column_stack([np.cos(angles), np.sin(angles), np.zeros(steps)])
+    axis = np.array([1.0, 1.0, 0.0]) / math.sqrt(2.0)
+    start = first[-1]
+    # Rodrigues: start turned about axis by each angle
+    cross = np.cross(axis, start)
+    dot = float(axis @ start)
+    second = (
+        np.outer(np.cos(angles), start)
+        + np.outer(np.sin(angles), cross)
+        + np.outer(1.0 - np.cos(angles), axis * dot)
+    )
+    return np.vstack([first, second])
+
+
+@check("contact")
+def check_rotating_contact(spec: ContactSpec) -> None:
+    """A contact whose two bodies turn together (they orbit, then tumble,
+    about each other, 60° in all) with no slip between them: the stored
+    tangential force turns with the contact. At every step it lies in the
+    plane of the present normal, its magnitude and the stored energy stay
+    what the slip gave them (a rigid turn stretches no spring), and fn is
+    unchanged. A spring left in its old plane keeps a part along the new
+    normal: a force no energy account holds (LAMMPS fixed one such bug in
+    its granular history)."""
+    prop = "tangential force turns with the contact"
+    mparams = spec.mparams(0.0, 0.5)
+    dt = STEP_FRACTION * spec.advised_step(mparams)
+    hist = spec.history()
+    overlap = 1e-3 * spec.radius
+    slip = (0.0, 2e-3 * overlap / dt, 0.0)  # loads the spring to about a fifth of mu fn
+    for _ in range(100):
+        loaded = _force(spec, mparams, overlap, hist, dt, vt=slip)
+    fn, ft0, energy0 = loaded[0], math.hypot(*loaded[1:4]), loaded[5]
+    if not (ft0 > 0.05 * 0.5 * fn) or int(loaded[4]):
+        raise spec.fail(prop, f"100 steps of slip gave |ft| = {ft0:.3g} (mu fn = {0.5 * fn:.3g})")
+    for k, n in enumerate(_turning_normals(200)):
+        result = _force(spec, mparams, overlap, hist, dt, n=n)
+        ft = np.array(result[1:4])
+        size = float(np.linalg.norm(ft))
+        along = abs(float(ft @ n))
+        degrees = 30.0 * (k + 1) / 200.0
+        if along > 1e-9 * size:
+            raise spec.fail(
+                prop,
+                f"after turning {degrees:.3g}° (step {k}) the tangential force has "
+                f"{along / size:.3g} of its size along the new normal",
+            )
+        if abs(size - ft0) > 1e-6 * ft0 or abs(result[5] - energy0) > 1e-6 * abs(energy0):
+            raise spec.fail(
+                prop,
+                f"a rigid turn of {degrees:.3g}° changed |ft| from {ft0:.9g} to {size:.9g} "
+                f"and the stored energy from {energy0:.9g} to {result[5]:.9g}",
+            )
+        if abs(result[0] - fn) > 1e-12 * fn:
+            raise spec.fail(prop, f"a rigid turn changed fn from {fn!r} to {result[0]!r}")
 
 
 @check("contact")
