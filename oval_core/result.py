@@ -295,7 +295,7 @@ def read(path: str | Path, name: str | None = None) -> Result:
         archives = [p for p in archives if p.stem == name]
     if len(archives) == 1:
         return _read_archive(archives[0])
-    bfiles = sorted(p for p in path.glob("B*") if p.is_file())
+    bfiles = sorted(p for p in path.glob("B*") if _is_bfile(p))
     if name is not None:
         bfiles = [p for p in bfiles if p.name == f"B{name}"]
     if len(bfiles) != 1:
@@ -303,6 +303,18 @@ def read(path: str | Path, name: str | None = None) -> Result:
         raise InputError(f"expected one run (a B-file or an oval archive), found {found}"
                          + ("" if name else "; pass name=..."), file=str(path))  # fmt: skip
     return _read_bfile(bfiles[0])
+
+
+def _is_bfile(path: Path) -> bool:
+    """A text file whose first line is a B-file header (format 2 or 3, manual §10.2)."""
+    if not path.is_file():
+        return False
+    try:
+        with open(path, encoding="utf-8") as handle:
+            head = handle.readline()
+    except (OSError, UnicodeDecodeError):
+        return False
+    return head[:4].strip() in ("2", "3") and len(head.rstrip("\n")) >= 56
 
 
 def _is_archive(path: Path) -> bool:

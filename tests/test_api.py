@@ -204,8 +204,10 @@ def test_use_selects_a_plugin_with_its_parameters(short_biaxial):
 
 def test_a_scene_built_in_code_writes_a_toml_scene_that_reads_back(tmp_path):
     assembly = oval.read_dfile(DISKS)
-    path = [oval.Segment(goal="time", final=10.0, output_every=2),
-            oval.Segment(control={"11": "stress"}, rates={"22": -2e-6}, goal="F22", final=0.99)]
+    path = [
+        oval.Segment(goal="time", final=10.0, output_every=2),
+        oval.Segment(control={"11": "stress"}, rates={"22": -2e-6}, goal="F22", final=0.99),
+    ]
     scene = oval.Scene.new(assembly, path, name="Mine", algori=2, frict=0.4,
                            pcrit=[0.05, 0.05, 0.0])  # fmt: skip
     assert scene.plugins["shape"] == "circle" and scene.plugins["contact"] == "linear"
