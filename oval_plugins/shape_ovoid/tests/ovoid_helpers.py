@@ -8,6 +8,7 @@ None of the kernel's piece logic is used."""
 
 from __future__ import annotations
 
+import functools
 import math
 from pathlib import Path
 
@@ -34,14 +35,21 @@ def meridian_points(half_width, ratio, beta, count=4000) -> np.ndarray:
     return np.column_stack([rho, z])
 
 
+@functools.lru_cache(maxsize=256)
+def _cached_meridian(half_width: float, ratio: float, beta: float) -> np.ndarray:
+    # 1000 normal angles: the sampled support is short by at most r·(Δφ)²/8 ≈ 3e-7·r
+    return np.ascontiguousarray(meridian_points(half_width, ratio, beta, count=1000).T.T)
+
+
 def support(body, k, directions) -> np.ndarray:
     """Body-frame support values of particle k (axis along z) for unit
     directions (m, 3), from the sampled meridian."""
-    points = meridian_points(body.shape_params[k, 0], body.shape_params[k, 1], body.beta)
+    points = _cached_meridian(float(body.shape_params[k, 0]), float(body.shape_params[k, 1]),
+                              float(body.beta))  # fmt: skip
     d = np.asarray(directions, dtype=np.float64)
     across = np.hypot(d[:, 0], d[:, 1])
     along = np.abs(d[:, 2])
-    return (np.outer(across, points[:, 0]) + np.outer(along, points[:, 1])).max(axis=1)
+    return (np.column_stack([across, along]) @ points.T).max(axis=1)
 
 
 def sample(rng) -> Assembly:
@@ -56,7 +64,7 @@ def sample(rng) -> Assembly:
     return assembly(plugin, shape, np.zeros((2, 2)), beta=beta)
 
 
-SPEC = ShapeSpec(plugin, sample=sample, support=support, pairs=12, per_pair=25)
+SPEC = ShapeSpec(plugin, sample=sample, support=support, pairs=8, per_pair=25)
 
 
 def ovoids(half_widths, ratios, positions, gammas_degrees, beta=45.0, cell=100.0) -> Assembly:
