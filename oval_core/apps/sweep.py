@@ -294,7 +294,7 @@ def load_spec(spec, out: str | Path | None = None) -> SweepSpec:
         name the base file.
     """
     if isinstance(spec, SweepSpec):
-        return replace(spec, out=Path(out)) if out is not None else spec
+        return replace(spec, out=Path(os.path.abspath(out))) if out is not None else spec
     if isinstance(spec, dict):
         data, text, source, folder = spec, json.dumps(spec, default=str), "sweep spec", Path.cwd()
         where = None
@@ -323,8 +323,9 @@ def load_spec(spec, out: str | Path | None = None) -> SweepSpec:
     if not isinstance(name, str) or not name:
         raise skeleton.error(f"expected a non-empty string, got {name!r}", "name")
     spec_ = replace(skeleton, name=name)
-    spec_.out = Path(out) if out is not None else folder / _string(spec_, data, "out",
-                                                                   f"{name}.sweep")  # fmt: skip
+    # absolute: a worker elsewhere has another working folder
+    spec_.out = Path(os.path.abspath(out if out is not None else folder / _string(
+        spec_, data, "out", f"{name}.sweep")))  # fmt: skip
     for key, low in (("retries", 0), ("workers", 0), ("threads", 1)):
         if key in data:
             value = data[key]
@@ -946,8 +947,8 @@ def _gather(client, spec: SweepSpec, todo: list[Task], results: dict, state: Pro
                 if future.status == "finished":
                     results[task.id] = future.result()
                 else:  # retries used up, or the task killed its workers: not committed
-                    results[task.id] = {"status": "failed", "message": _one_line(
-                        future.exception()), "summary": {}, "curves": {}}  # fmt: skip
+                    results[task.id] = {"status": "failed", "message": _future_error(future),
+                                        "summary": {}, "curves": {}}  # fmt: skip
                 state.done += 1
                 state.failed += results[task.id]["status"] != "ok"
             if progress is not None:
@@ -962,6 +963,13 @@ def _gather(client, spec: SweepSpec, todo: list[Task], results: dict, state: Pro
     except BaseException:
         client.cancel(list(pending))
         raise
+
+
+def _future_error(future) -> str:
+    try:
+        return _one_line(future.exception())
+    except BaseException as exc:  # a cancelled future raises instead
+        return _one_line(exc)
 
 
 def _clean_partials(spec: SweepSpec, tasks: list[Task]) -> None:
@@ -980,9 +988,10 @@ def run(spec, client=None, *, out: str | Path | None = None, workers: int | None
 
     ``spec``: a SWEEP.toml path, a dict of its keys, or a :class:`SweepSpec`.
     ``client``: a :class:`distributed.Client` to run on (a notebook's own,
-    or one of a cluster); without one, an embedded LocalCluster of
-    ``workers`` processes (default: the sweep's ``workers``, 0 = one per
-    core) is started and closed. Tasks whose results are already complete
+    or one of a cluster), or a scheduler's address or scheduler file (see
+    :func:`connect`; connected only when there is work); without one, an
+    embedded LocalCluster of ``workers`` processes (default: the sweep's
+    ``workers``, 0 = one per core) is started and closed. Tasks whose results are already complete
     are not run again; when nothing is left to run, no cluster starts.
     ``progress`` is called with a :class:`Progress` about twice a second.
     """
@@ -999,13 +1008,15 @@ def run(spec, client=None, *, out: str | Path | None = None, workers: int | None
                      failed=sum(r["status"] != "ok" for r in results.values()))  # fmt: skip
     if todo:
         _require_extra()
-        cluster = None
+        cluster, owned = None, client is None or isinstance(client, str | Path)
         if client is None:
             from distributed import Client
 
             cluster = local_cluster(workers if workers is not None else spec.workers,
                                     spec.threads)  # fmt: skip
             client = Client(cluster)
+        elif owned:
+            client = connect(str(client))
         try:
             state.dashboard = getattr(client, "dashboard_link", None) if _has_dashboard(
                 client) else None  # fmt: skip
@@ -1017,7 +1028,7 @@ def run(spec, client=None, *, out: str | Path | None = None, workers: int | None
             write_outputs(spec, tasks, results, ran=state.done - state.skipped)
             raise
         finally:
-            if cluster is not None:
+            if owned:
                 _close(client, cluster)
     elif progress is not None:
         progress(state)
@@ -1035,7 +1046,8 @@ def _close(client, cluster) -> None:
     nanny.setLevel(logging.ERROR)
     try:
         client.close()
-        cluster.close()
+        if cluster is not None:
+            cluster.close()
     finally:
         nanny.setLevel(level)
 
@@ -1177,7 +1189,7 @@ def ensemble_stats(ds, quantities=REPORT_QUANTITIES) -> list[dict]:
         status = np.asarray(part["status"].values, dtype=str)
         ok = status == "ok"
         row = {
-            "labels": {d: ds[d].values[i].item() for d, i in zip(pdims, combo, strict=True)},
+            "labels": {d: _label(ds, d, i) for d, i in zip(pdims, combo, strict=True)},
             "index": dict(zip(pdims, combo, strict=True)),
             "ok": int(ok.sum()),
             "failed": int((status == "failed").sum()),
@@ -1190,6 +1202,13 @@ def ensemble_stats(ds, quantities=REPORT_QUANTITIES) -> list[dict]:
             row[name] = (mean, std)
         rows.append(row)
     return rows
+
+
+def _label(ds, dim: str, i: int):
+    """The value of parameter ``dim`` at ``i``; a case is named by its overrides."""
+    if dim == "case" and "case_label" in ds.coords:
+        return f"{i}: {ds['case_label'].values[i]}"
+    return ds[dim].values[i].item()
 
 
 def _fmt(value: float) -> str:
@@ -1342,27 +1361,27 @@ def _show_progress():
         MofNCompleteColumn,
         TextColumn,
         TimeElapsedColumn,
-        TimeRemainingColumn,
     )
     from rich.progress import Progress as Bar
 
     bar = Bar(TextColumn("sweep"), BarColumn(), MofNCompleteColumn(),
-                   TextColumn("{task.fields[state]}"), TimeElapsedColumn(),
-                   TextColumn("eta"), TimeRemainingColumn(),
-                   console=Console(stderr=True), transient=False)  # fmt: skip
+              TextColumn("{task.fields[state]}"), TimeElapsedColumn(),
+              TextColumn("eta {task.fields[eta]}"),
+              console=Console(stderr=True), transient=False)  # fmt: skip
     handle = {"task": None, "dashboard": None}
 
     def show(state: Progress) -> None:
         if handle["task"] is None:
             bar.start()
-            handle["task"] = bar.add_task("sweep", total=state.total, state="")
+            handle["task"] = bar.add_task("sweep", total=state.total, state="", eta="-")
         if state.dashboard and handle["dashboard"] != state.dashboard:
             handle["dashboard"] = state.dashboard
             bar.console.print(f"Dask dashboard: {state.dashboard}")
         text = (f"done {state.done - state.failed} · running {state.running} · "
                 f"failed {state.failed}" + (f" · {state.skipped} already done"
                                             if state.skipped else ""))  # fmt: skip
-        bar.update(handle["task"], completed=state.done, state=text)
+        eta = "-" if state.eta is None else time.strftime("%H:%M:%S", time.gmtime(state.eta))
+        bar.update(handle["task"], completed=state.done, state=text, eta=eta)
 
     return show, bar.stop
 
@@ -1386,21 +1405,20 @@ def run_command(sweep_file, out_dir, workers, scheduler, quiet) -> None:
 
     spec = load_spec(sweep_file, out=out_dir)
     show, stop = (None, None) if quiet else _show_progress()
-    client = None
-    if scheduler is not None:
-        _require_extra()
-        client = connect(scheduler)
     try:
-        ds = run(spec, client=client, workers=workers, progress=show)
+        ds = run(spec, client=scheduler, workers=workers, progress=show)
     except KeyboardInterrupt:
         click.echo(f"oval sweep: interrupted; what finished is in {spec.out / DATASET_FILE}, "
                    "run the sweep again to continue", err=True)  # fmt: skip
         sys.exit(130)
+    except OSError as exc:  # the scheduler unreachable or lost (CommClosedError is one)
+        click.echo(f"oval sweep: lost the Dask cluster ({_one_line(exc)}); what finished is in "
+                   f"{spec.out / DATASET_FILE}, run the sweep again to continue",
+                   err=True)  # fmt: skip
+        sys.exit(1)
     finally:
         if stop is not None:
             stop()
-        if client is not None:
-            client.close()
     status = np.asarray(ds["status"].values, dtype=str)
     for index in np.argwhere(status == "failed"):
         where = tuple(int(i) for i in index)
