@@ -39,6 +39,7 @@ def run(
     out: str | Path | None = None,
     progress: bool = True,
     extra_plugins: Sequence[str] = (),
+    checkpoint_every: int | float | None = None,
 ) -> Result:
     """Run ``scene`` and return its :class:`~oval_core.result.Result`.
 
@@ -55,6 +56,10 @@ def run(
         False runs without it. The files written are the same either way.
     extra_plugins : sequence of "kind.name"
         Plugins loaded besides the scene's own (hooks only).
+    checkpoint_every : int, float or None
+        Write the restart file ``C<name>.checkpoint`` every so many
+        deformation steps (int) or seconds of wall-clock time (float), as
+        ``oval run --checkpoint-every`` does; None: never.
 
     Returns
     -------
@@ -81,6 +86,8 @@ def run(
     scene_run = replace(scene, plugins=plugins) if plugins != scene.plugins else scene
     folder = Path(out) if out is not None else Path(tempfile.mkdtemp(prefix=f"oval-{scene.name}-"))
     simulation = Run(scene_run, out_dir=folder, extra_plugins=extra_plugins)
+    if checkpoint_every is not None:
+        simulation.checkpoint_every = checkpoint_every
     collector = _Collector()
     simulation.registry.manager.register(collector, name="api.records")
     summary = simulation.run()

@@ -339,24 +339,32 @@ class Scene(_core.Scene):
         return copy.deepcopy(self)
 
     # ------------------------------------------------------------- writing
-    def to_toml(self, path: str | Path) -> Path:
-        """Write the scene as a TOML scene file; return its path.
+    def to_toml(self, path: str | Path | None = None) -> str:
+        """The scene as a TOML scene file's text; with ``path``, also written there.
 
         A scene built in code from an assembly with no file gets its D-file
         written beside the TOML file first (``D<name>``), which the TOML
-        file then names.
+        file then names; without ``path`` such a scene cannot be written
+        (the TOML file names its StartFile) and raises ``InputError``.
         """
         from oval_core.formats.dfile import write_dfile
-        from oval_core.formats.toml_scene import write_scene_toml
+        from oval_core.formats.toml_scene import format_scene_toml
 
+        if path is None:
+            if not self.startfile:
+                raise InputError("the scene's assembly has no file yet: give to_toml a "
+                                 "path (its D-file is written beside it)",
+                                 field="startfile")  # fmt: skip
+            return format_scene_toml(self, Path.cwd() / f"{self.name}.toml")
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         if not self.startfile:
             dfile = path.parent / f"D{self.name}"
             write_dfile(dfile, self.assembly)
             self.startfile = str(dfile)
-        write_scene_toml(self, path)
-        return path
+        text = format_scene_toml(self, path)
+        path.write_text(text, encoding="utf-8")
+        return text
 
 
 def _params(values) -> _core.RunParameters:

@@ -212,9 +212,13 @@ def test_a_scene_built_in_code_writes_a_toml_scene_that_reads_back(tmp_path):
                            pcrit=[0.05, 0.05, 0.0])  # fmt: skip
     assert scene.plugins["shape"] == "circle" and scene.plugins["contact"] == "linear"
     assert scene.path is scene.segments and scene.params.pcrit == (0.05, 0.05, 0.0)
-    written = scene.to_toml(tmp_path / "mine.toml")
+    with pytest.raises(InputError, match="give to_toml a path"):
+        scene.to_toml()
+    text = scene.to_toml(tmp_path / "mine.toml")
     assert (tmp_path / "DMine").is_file()  # its assembly had no file: written beside it
-    back = oval.Scene.from_toml(written)
+    assert (tmp_path / "mine.toml").read_text() == text and 'startfile = "DMine"' in text
+    assert "[[segment]]" in scene.to_toml()  # now it has one, the text alone
+    back = oval.Scene.from_toml(tmp_path / "mine.toml")
     assert back.segments == scene.segments and back.params == scene.params
     assert back.plugins == scene.plugins and back.name == "Mine"
     assert np.allclose(back.assembly.positions, assembly.positions)
