@@ -229,8 +229,10 @@ def resume_scene(where: str):
     scene.assembly = restart["assembly"]
     restart["resume"] = True
     scene.restart = restart
-    click.echo(f"resuming {scene.name} from {restart['path']} (segment "
-               f"{restart['scalars']['istep']}, {restart['scalars']['step_count']} steps done)")
+    click.echo(
+        f"resuming {scene.name} from {restart['path']} (segment "
+        f"{restart['scalars']['istep']}, {restart['scalars']['step_count']} steps done)"
+    )
     return scene, str(Path(restart["path"]).parent)
 
 

@@ -133,7 +133,9 @@ class Run:
             self.body.check(self)
         self.n = assembly.n
         self._build_state()
+        self._check_assembly()
         self._settle_time_step()
+        self._check_segments()
         self._compose()
         self.nupd = 0
         self.iout = 0
@@ -150,6 +152,7 @@ class Run:
         #: periodic checkpoints: an int of deformation steps or a float of seconds
         self.checkpoint_every = None
         self._rebuild(first=True)
+        self._check_coincident()
         if scene.restart is not None:
             from oval_core.formats.restart import restore
 
@@ -167,6 +170,138 @@ class Run:
         if self.params.rmsvel > 0.0 and scene.restart is None:
             self._assign_random_velocities()
         self._good = None
+
+    # ------------------------------------------------------------ input guards
+    # The whole scene is checked before the first step (issue 18): an error in
+    # the last segment shows at once, and nothing the kernels cannot take (an
+    # overflowing bin index, a search reaching millions of images, a count
+    # beyond int64) ever reaches them.
+
+    #: the most deformation steps a segment or an output interval may count
+    MAX_STEPS = 2**53
+
+    def _particle_error(self, i: int, message: str, field: str) -> InputError:
+        lines = self.scene.assembly.lines
+        return InputError(f"particle {i + 1} {message}", file=self.scene.assembly.source or None,
+                          line=int(lines[i]) if lines is not None else None,
+                          field=field)  # fmt: skip
+
+    def _check_assembly(self) -> None:
+        """Refuse sizes and places the time step and the neighbour search
+        cannot work with: a radius 10^6 times below the largest (its mass
+        would set the time step for all), a centre far outside the cell (the
+        bin index overflows), a search distance sep reaching past the cell."""
+        radius, rmax = self.radius, float(self.radius.max())
+        small = np.flatnonzero(~(radius >= 1e-6 * rmax))
+        if small.size:
+            i = int(small[0])
+            raise self._particle_error(
+                i, f"has radius {radius[i]:.3g}, below 10^-6 of the largest ({rmax:.3g}): the "
+                "smallest particle sets the time step and the masses of all", "radius",
+            )  # fmt: skip
+        dim = self.dim
+        fractional = self.pos @ np.linalg.inv(self.H0).T
+        far = np.flatnonzero(np.abs(fractional[:, :dim]).max(axis=1) > 1e3)
+        if far.size:
+            i = int(far[0])
+            away = float(np.abs(fractional[i, :dim]).max())
+            raise self._particle_error(
+                i, f"lies {away:.3g} cell widths from the cell; a StartFile's centres lie in the "
+                "cell or next to it", "x",
+            )  # fmt: skip
+        widths = self.cell_widths()
+        if self.skin >= 0.5 * float(widths.min()):
+            raise InputError(
+                f"sep = {self.params.sep:g} makes the neighbour search reach {self.skin:.3g}, "
+                f"more than half the cell width ({float(widths.min()):.4g}); the manual's sep is "
+                "about 0.2 to 0.5 (§8.1.19)",
+                file=self.scene.runfile or None, field="sep",
+            )  # fmt: skip
+
+    def _check_segments(self) -> None:
+        """Every segment's fields against the assembly and the time step, before
+        the first step: the component igoal watches, a duration of at least one
+        and at most MAX_STEPS steps, output intervals, finite rates, a cell that
+        does not collapse, a goal that the path can reach."""
+        file = self.scene.runfile or None
+        dim, dt = self.dim, self.dt
+        diagonal = [1.0, 1.0, 1.0]  # F's diagonal along the fixed-duration segments
+        for segment in self.scene.segments:
+
+            def error(message, field, segment=segment):
+                return InputError(message, file=file, line=segment.line, field=field)
+
+            if not 1 <= segment.ipts <= self.MAX_STEPS:
+                raise error(f"expected an output interval of 1 to 2^53 steps, got {segment.ipts}",
+                            "ipts")  # fmt: skip
+            for c, rate in enumerate(segment.defrat):
+                if not math.isfinite(rate):
+                    raise error(f"expected a finite rate, got {rate}", f"rate_{COMPONENT_NAMES[c]}")
+            first, second = divmod(segment.igoal, 10)
+            if first == 7:
+                steps = segment.finalv / dt
+                if not steps <= self.MAX_STEPS:
+                    raise error(f"finalv {segment.finalv:g} is {steps:.3g} time steps of "
+                                f"{dt:.5E}, more than a run can take (2^53)", "finalv")  # fmt: skip
+                if diagonal is not None:
+                    for c in range(dim):
+                        if segment.icontr[c] == "0":
+                            diagonal[c] += segment.defrat[c] * segment.finalv
+                            if diagonal[c] <= 0.0:
+                                raise error(
+                                    f"rate_{COMPONENT_NAMES[c]} = {segment.defrat[c]:g} for "
+                                    f"{segment.finalv:g} would shrink the cell to nothing "
+                                    f"(F{COMPONENT_NAMES[c]} reaches {diagonal[c]:.3g})",
+                                    f"rate_{COMPONENT_NAMES[c]}",
+                                )  # fmt: skip
+                continue
+            diagonal = None  # a goal segment's duration is not known before it runs
+            comp = first - 1
+            r, s = COMPONENTS[comp]
+            if r >= dim or s >= dim:
+                raise error(f"igoal {segment.igoal} monitors component {COMPONENT_NAMES[comp]}, "
+                            f"which a {dim}D assembly does not have", "igoal")  # fmt: skip
+            held = segment.icontr[comp] == "1"
+            if held == (second == 1) and segment.defrat[comp] == 0.0:
+                what = "sigma" if held else "F"
+                raise error(
+                    f"igoal {segment.igoal} waits for {what}_{COMPONENT_NAMES[comp]} to reach "
+                    f"finalv = {segment.finalv:g}, but rate_{COMPONENT_NAMES[comp]} = 0 holds it "
+                    "where it starts: the segment would never end", "igoal",
+                )  # fmt: skip
+
+    def _check_scales(self, dt: float) -> None:
+        """Masses and the advised time step must be ordinary positive numbers:
+        an extreme kn, rho or dt underflows them to 0 or overflows them."""
+        p = self.params
+        mass, dt_max = float(self.mass.min()), float(self.dt_max)
+        if mass > 0.0 and math.isfinite(float(self.mass.max())) and 0.0 < dt_max < math.inf:
+            return
+        field = "dt" if p.rho <= 0.0 and p.dt > 0.0 else ("rho" if p.rho > 0.0 else "kn")
+        raise InputError(
+            f"kn = {p.kn:g}, rho = {p.rho:g} and dt = {dt:g} give a particle mass of {mass:.3g} "
+            f"and an advised time step of {dt_max:.3g}: the numbers under- or overflow; give "
+            "values whose ratios floating point can hold (OVAL's samples use kn = 1, dt = 0)",
+            file=self.scene.runfile or None, field=field,
+        )  # fmt: skip
+
+    def _check_coincident(self) -> None:
+        """Two particles at one centre have no contact normal: refuse them (a
+        particle line written twice), naming both lines."""
+        i, j = self.contact_pairs()
+        if not i.size:
+            return
+        shift = self.nb_k[: self.n_candidates].astype(np.float64) @ self.cell_matrix().T
+        gap = self.pos[j] + shift - self.pos[i]
+        distance = np.sqrt(np.sum(gap[:, : self.dim] ** 2, axis=1))
+        twins = np.flatnonzero(distance <= 1e-12 * self.radius[i])
+        if twins.size:
+            e = int(twins[0])
+            a, b = int(i[e]), int(j[e])
+            lines = self.scene.assembly.lines
+            also = f" (line {int(lines[b])})" if lines is not None else ""
+            raise self._particle_error(a, f"and particle {b + 1}{also} have the same centre: "
+                                       "a particle written twice?", "x")  # fmt: skip
 
     # ------------------------------------------------------------------ set-up
     def _load(self, kind, name):
@@ -228,6 +363,14 @@ class Run:
         # the smallest cell width must exceed one particle diameter, or a
         # particle would touch itself
         widths = self.cell_widths()
+        largest = int(np.argmax(self.bound_r))
+        outsize = float(self.bound_r[largest] / np.median(self.bound_r))
+        if widths.min() <= 2.0 * self.bound_r[largest] and outsize > 10.0:
+            raise self._particle_error(
+                largest, f"is {2 * self.bound_r[largest]:.4g} wide, wider than the cell "
+                f"({', '.join(f'{w:.4g}' for w in widths)}) and {outsize:.3g} times the median "
+                "particle: is its size a typing error?", "radius",
+            )  # fmt: skip
         if widths.min() <= 2.0 * self.bound_r.max():
             raise InputError(
                 f"the cell ({', '.join(f'{w:.4g}' for w in widths)}) is narrower than the largest "
@@ -267,15 +410,24 @@ class Run:
                     "The input value of dt was 0.\nA time step will be automatically assigned."
                 )
                 dt = 1.0
-            m_min = self.contact.mass_for_time_step(dt, rmin, self.mparams)
+            try:
+                m_min = self.contact.mass_for_time_step(dt, rmin, self.mparams)
+            except (ZeroDivisionError, OverflowError, ValueError):
+                m_min = math.nan  # refused by _check_scales
             rho = m_min / float(volume.min())
             self.assigned_mass = m_min
         self.rho = rho
-        self.mass = np.ascontiguousarray(rho * volume, dtype=np.float64)
-        self.inertia = np.ascontiguousarray(
-            self.mass[:, None] * self.shape_data.inertia_per_mass, dtype=np.float64
-        )
-        self.dt_max = self.contact.critical_time_step(float(self.mass.min()), rmin, self.mparams)
+        with np.errstate(over="ignore", under="ignore", invalid="ignore"):  # checked below
+            self.mass = np.ascontiguousarray(rho * volume, dtype=np.float64)
+            self.inertia = np.ascontiguousarray(
+                self.mass[:, None] * self.shape_data.inertia_per_mass, dtype=np.float64
+            )
+        try:
+            self.dt_max = self.contact.critical_time_step(float(self.mass.min()), rmin,
+                                                          self.mparams)  # fmt: skip
+        except (ZeroDivisionError, OverflowError, ValueError):
+            self.dt_max = math.nan  # an extreme kn: refused by _check_scales
+        self._check_scales(dt)
         if dt <= 0.0:
             self.warnings.append(
                 "The input value of dt was 0.\nA time step will be automatically assigned."

@@ -197,7 +197,7 @@ def test_two_runs_cannot_share_an_output_folder(tmp_path):
     try:
         with pytest.raises(InputError, match="another oval run"):
             lock_out_dir(tmp_path)
-        probe = ("import sys; from oval_core.run import lock_out_dir; lock_out_dir(sys.argv[1])")
+        probe = "import sys; from oval_core.run import lock_out_dir; lock_out_dir(sys.argv[1])"
         other = subprocess.run([sys.executable, "-c", probe, str(tmp_path)],
                                capture_output=True, text=True)  # fmt: skip
         assert other.returncode != 0 and "another oval run" in other.stderr

@@ -229,6 +229,9 @@ _SEGMENT_KIND_TEXT = {int: "an integer", float: "a real number"}
 
 
 def _problem(spec: FieldSpec, value) -> str | None:
+    if spec.kind is int and not -(10**15) < value < 10**15:
+        # what an i16 field holds; larger would overflow the kernel's counters
+        return f"expected an integer of at most 15 digits (an i16 field), got {value!r}"
     if spec.check is None or spec.check(value):
         return None
     return f"expected {spec.allowed}, got {value!r}"
@@ -298,8 +301,17 @@ def _first_token(lines: _Lines, number: int, name: str, kind: type) -> int | flo
     return value
 
 
+#: the fields a segment line must have: Fortran's fixed-column read takes the
+#: blank columns of a shorter line as zeros, so the lines of OVAL's versions
+#: before imicro, ibodyf, defdot, ipts2 and iplot (ending at iflexc) read as
+#: those fields 0
+_SEGMENT_REQUIRED = 13
+
+
 def _parse_segment(lines: _Lines, number: int, text: str) -> Segment:
     tokens = text.split()
+    if _SEGMENT_REQUIRED <= len(tokens) < len(SEGMENT_FIELDS):
+        tokens += ["0"] * (len(SEGMENT_FIELDS) - len(tokens))
     if len(tokens) != len(SEGMENT_FIELDS):
         raise lines.error(
             f"expected {len(SEGMENT_FIELDS)} fields on a segment line ({_SEGMENT_FIELD_LIST}), "

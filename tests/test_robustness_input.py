@@ -1,0 +1,165 @@
+"""Issue 18, items 4, 7, 10-13: bad input is refused before the first step,
+in one line that names the file, the line and the field; nothing reaches
+the kernels that would overflow, hang or pass through itself."""
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+from conftest import REPO
+
+from oval_core.cli import main
+from oval_core.formats.dfile import read_dfile, write_dfile
+from oval_core.formats.runfile import read_runfile, write_runfile
+from oval_core.scene import Assembly
+
+LOADCOMP = REPO / "samples" / "runfiles" / "LoadComp"
+SIDE = 4
+
+
+@pytest.fixture
+def pair(tmp_path):
+    """A RunFile (LoadComp, two short segments) and a D-file of 16 disks on a
+    square lattice in light contact; a test edits either before running."""
+    positions = np.array([[0.5 + 0.999 * i, 0.5 + 0.999 * j, 0.0]
+                          for i in range(SIDE) for j in range(SIDE)])  # fmt: skip
+    n = SIDE * SIDE
+    assembly = Assembly(kshape=1, dim=2, xcell=np.diag([0.999 * SIDE, 0.999 * SIDE, 1.0]),
+                        shape_params=np.full((n, 1), 0.5), positions=positions,
+                        orientations=np.zeros((n, 0)), source="lattice")  # fmt: skip
+    write_dfile(tmp_path / "Dlattice", assembly)
+    params, segments = read_runfile(LOADCOMP)
+    segments[0].finalv, segments[1].finalv = 2.0, 5.0
+    write_runfile(tmp_path / "Run", params, segments)
+    return tmp_path / "Run", tmp_path / "Dlattice"
+
+
+def edit_run(path, general=None, segment=None, **fields):
+    params, segments = read_runfile(path)
+    for key, value in (general or {}).items():
+        setattr(params, key, value)
+    for key, value in fields.items():
+        setattr(segments[-1 if segment is None else segment], key, value)
+    write_runfile(path, params, segments)
+
+
+def edit_line(path, number, text):
+    lines = path.read_text().splitlines()
+    lines[number - 1] = text
+    path.write_text("\n".join(lines) + "\n")
+
+
+def run(runfile, startfile, out):
+    result = CliRunner().invoke(main, ["run", str(runfile), str(startfile), "--out", str(out)])
+    # an error is a message and an exit code, never an exception out of the command
+    assert result.exception is None or isinstance(result.exception, SystemExit), result.exception
+    return result
+
+
+def refused(result, *words):
+    assert result.exit_code == 2, result.output
+    message = result.output.strip().splitlines()[-1]
+    assert message.startswith("oval: error: ")
+    for word in words:
+        assert word in message, message
+    return message
+
+
+GENERAL_CASES = [
+    ({"kn": 5e-324}, ("field 'kn'", "under- or overflow")),
+    ({"dt": 1e-200}, ("field 'dt'", "under- or overflow")),
+    ({"dt": 1e308}, ("field 'dt'", "under- or overflow")),
+    ({"sep": 1e4}, ("field 'sep'", "half the cell width")),
+    ({"iupdtm": 2**63}, ("line 10", "field 'iupdtm'", "at most 15 digits")),
+]
+
+
+@pytest.mark.parametrize("general, words", GENERAL_CASES)
+def test_extreme_general_values_are_one_line_errors(tmp_path, pair, general, words):
+    """Each of these was a traceback, a hang or a nonsense message
+    ("exceeds the maximum advised time step 0.00000E+00")."""
+    runfile, startfile = pair
+    edit_run(runfile, general)
+    message = refused(run(runfile, startfile, tmp_path / "out"), str(runfile), *words)
+    assert "0.00000E+00" not in message
+
+
+SEGMENT_CASES = [
+    ({"finalv": 1e20}, ("line 36", "field 'finalv'", "more than a run can take")),
+    ({"icontr": "000000", "defrat": (0.0, -1.0, 0.0, 0.0, 0.0, 0.0)},
+     ("line 36", "field 'rate_22'", "shrink the cell to nothing")),
+    ({"igoal": 21, "defrat": (0.0,) * 6, "icontr": "010000", "finalv": -1.0},
+     ("line 36", "field 'igoal'", "never end")),
+    ({"igoal": 30}, ("line 36", "field 'igoal'", "component 33")),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize("fields, words", SEGMENT_CASES)
+def test_every_segment_is_checked_before_the_first_step(tmp_path, pair, fields, words):
+    """The error is in the last segment: it is reported before the first
+    step, so no output file is begun (item 12)."""
+    runfile, startfile = pair
+    edit_run(runfile, **fields)
+    refused(run(runfile, startfile, tmp_path / "out"), *words)
+    assert not (tmp_path / "out" / "ARun.txt").exists()
+
+
+def test_particles_the_kernels_cannot_take_are_refused_naming_their_line(tmp_path, pair):
+    runfile, startfile = pair
+    original = startfile.read_text()
+    cases = [
+        ("  5.0E-01  1.0E+20  1.0E+00", ("line 5", "field 'x'", "cell widths from the cell")),
+        ("  1.0E-300  0.5E+00  0.5E+00", ("line 5", "field 'radius'", "below 10^-6")),
+        ("  1.0E-120  0.5E+00  0.5E+00", ("line 5", "field 'radius'", "below 10^-6")),
+        ("  1.0E+06  0.5E+00  0.5E+00", ("line 5", "field 'radius'", "typing error")),
+    ]
+    for text, words in cases:
+        startfile.write_text(original)
+        edit_line(startfile, 5, text)
+        refused(run(runfile, startfile, tmp_path / "out"), str(startfile), *words)
+
+
+def test_a_particle_written_twice_is_refused_naming_both_lines(tmp_path, pair):
+    """Coincident centres have no contact normal: the twins passed through
+    each other and the void ratio fell (item 4)."""
+    runfile, startfile = pair
+    lines = startfile.read_text().splitlines()
+    lines.insert(6, lines[5])
+    lines[1] = lines[1].replace(f"{SIDE * SIDE:6d}", f"{SIDE * SIDE + 1:6d}", 1)
+    startfile.write_text("\n".join(lines) + "\n")
+    assert read_dfile(startfile).n == SIDE * SIDE + 1
+    refused(run(runfile, startfile, tmp_path / "out"), "particle 3", "line 6", "line 7",
+            "same centre")  # fmt: skip
+
+
+def test_start_files_with_a_byte_order_mark_or_in_oval_binary(tmp_path, pair):
+    runfile, startfile = pair
+    bom = tmp_path / "Dbom"
+    bom.write_bytes(b"\xef\xbb\xbf" + startfile.read_bytes())
+    assert read_dfile(bom).n == SIDE * SIDE  # was: kshape '\ufeff1'
+    binary = tmp_path / "Dbinary"
+    binary.write_bytes(b"\x0c\x00\x00\x00" + bytes(12) + b"\x0c\x00\x00\x00")
+    refused(run(runfile, binary, tmp_path / "o1"), "OVAL (Fortran unformatted)", "iend = 1")
+    edit_run(runfile, {"istart": 3})
+    refused(run(runfile, binary, tmp_path / "o2"), "OVAL (Fortran unformatted)", "iend = 1")
+
+
+@pytest.mark.parametrize("line, text, field", [
+    (2, " ２      : algori", "algori"),
+    (17, " ०.३    : frict", "frict"),
+])  # fmt: skip
+def test_non_ascii_digits_are_not_numbers(tmp_path, pair, line, text, field):
+    runfile, startfile = pair
+    edit_line(runfile, line, text)
+    refused(run(runfile, startfile, tmp_path / "out"), f"line {line}", f"field '{field}'")
+
+
+def test_oval_segment_lines_that_end_at_iflexc_read_as_zeros(tmp_path, pair):
+    runfile, startfile = pair
+    lines = runfile.read_text().splitlines()
+    short = lines[-1].split()[:13]
+    lines[-1] = " ".join(short)
+    runfile.write_text("\n".join(lines) + "\n")
+    params, segments = read_runfile(runfile)
+    assert (segments[-1].imicro, segments[-1].defdot, segments[-1].iplot) == (0, 0.0, 0)
+    result = run(runfile, startfile, tmp_path / "out")
+    assert result.exit_code == 0, result.output
