@@ -169,10 +169,22 @@ def test_reader_names_a_short_row(tmp_path):
         read_afile(path)
 
 
-def test_plugin_object():
+def test_plugin_object_is_what_the_registry_loads_and_its_hooks_match_the_specs():
+    """The registry's ``writer.afile`` is this object, and pluggy accepts its
+    hook implementations against oval_core/hookspecs.py (a misspelt hook or
+    argument name is refused)."""
+    import pluggy
+
+    from oval_core import hookspecs
+    from oval_core.registry import Registry
     from oval_plugins.writer_afile import plugin
 
-    assert plugin.kind == "writer" and plugin.name == "afile"
+    assert Registry().load("writer", "afile") is plugin
+    manager = pluggy.PluginManager("oval")
+    manager.add_hookspecs(hookspecs)
+    manager.register(plugin, name="writer.afile")
+    manager.check_pending()
+    assert manager.get_hookcallers(plugin)
 
 
 # ------------------------------------------------------------ conformance

@@ -256,7 +256,17 @@ def test_writer_hooks_write_header_and_flush_each_record(tmp_path, dim):
 
 
 def test_run_end_without_start_is_harmless(tmp_path):
-    BFileWriter().oval_run_end(run=fake_run(tmp_path, 2), summary={"stopped": "boom"})
+    """A run that failed before its start hook (e.g. a refused StartFile) still
+    gets oval_run_end: no file appears, nothing is kept open, and a later run
+    of the same writer starts its B-file as usual."""
+    writer = BFileWriter()
+    run = fake_run(tmp_path, 2)
+    assert writer.oval_run_end(run=run, summary={"stopped": "boom"}) is None
+    assert list(tmp_path.iterdir()) == []
+    assert writer._files == {}
+    writer.oval_run_start(run=run)
+    writer.oval_run_end(run=run, summary={})
+    assert read_bfile_header(tmp_path / "BLoad1")["startfile"] == "Dcircls_1002_2"
 
 
 def random_record(rng, dim: int) -> dict:
@@ -350,10 +360,22 @@ def test_reader_wants_dim_for_an_unknown_format_integer(tmp_path):
     assert read_bfile(path, dim=2)["ntacts"][0] == 1623
 
 
-def test_plugin_object_is_registered_by_name():
+def test_plugin_object_is_what_the_registry_loads_and_its_hooks_match_the_specs():
+    """The registry's ``writer.bfile`` is this object, and pluggy accepts its
+    hook implementations against oval_core/hookspecs.py (a misspelt hook or
+    argument name is refused)."""
+    import pluggy
+
+    from oval_core import hookspecs
+    from oval_core.registry import Registry
     from oval_plugins.writer_bfile import plugin
 
-    assert plugin.kind == "writer" and plugin.name == "bfile"
+    assert Registry().load("writer", "bfile") is plugin
+    manager = pluggy.PluginManager("oval")
+    manager.add_hookspecs(hookspecs)
+    manager.register(plugin, name="writer.bfile")
+    manager.check_pending()
+    assert manager.get_hookcallers(plugin)
 
 
 def test_reader_splits_touching_fields(tmp_path):

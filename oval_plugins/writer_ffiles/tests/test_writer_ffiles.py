@@ -411,10 +411,22 @@ def test_reader_takes_three_digit_exponents(tmp_path):
     assert fc["ft"][0, 0] == -0.2
 
 
-def test_plugin_object():
+def test_plugin_object_is_what_the_registry_loads_and_its_hooks_match_the_specs():
+    """The registry's ``writer.ffiles`` is this object, and pluggy accepts its
+    hook implementations against oval_core/hookspecs.py (a misspelt hook or
+    argument name is refused)."""
+    import pluggy
+
+    from oval_core import hookspecs
+    from oval_core.registry import Registry
     from oval_plugins.writer_ffiles import plugin
 
-    assert plugin.kind == "writer" and plugin.name == "ffiles"
+    assert Registry().load("writer", "ffiles") is plugin
+    manager = pluggy.PluginManager("oval")
+    manager.add_hookspecs(hookspecs)
+    manager.register(plugin, name="writer.ffiles")
+    manager.check_pending()
+    assert manager.get_hookcallers(plugin)
 
 
 # ------------------------------------------------------------ conformance

@@ -191,10 +191,22 @@ def test_xarray_reads_the_macro_group(archive):
         ds.close()
 
 
-def test_plugin_object():
+def test_plugin_object_is_what_the_registry_loads_and_its_hooks_match_the_specs():
+    """The registry's ``writer.hdf5`` is this object, and pluggy accepts its
+    hook implementations against oval_core/hookspecs.py (a misspelt hook or
+    argument name is refused)."""
+    import pluggy
+
+    from oval_core import hookspecs
+    from oval_core.registry import Registry
     from oval_plugins.writer_hdf5 import plugin
 
-    assert plugin.kind == "writer" and plugin.name == "hdf5"
+    assert Registry().load("writer", "hdf5") is plugin
+    manager = pluggy.PluginManager("oval")
+    manager.add_hookspecs(hookspecs)
+    manager.register(plugin, name="writer.hdf5")
+    manager.check_pending()
+    assert manager.get_hookcallers(plugin)
 
 
 # ------------------------------------------------------------ conformance

@@ -187,10 +187,22 @@ def test_progress_bar_on_a_terminal_stderr(tmp_path, capsys, monkeypatch, total)
     assert "segment" in terminal.getvalue()
 
 
-def test_plugin_object():
+def test_plugin_object_is_what_the_registry_loads_and_its_hooks_match_the_specs():
+    """The registry's ``writer.screen`` is this object, and pluggy accepts its
+    hook implementations against oval_core/hookspecs.py (a misspelt hook or
+    argument name is refused)."""
+    import pluggy
+
+    from oval_core import hookspecs
+    from oval_core.registry import Registry
     from oval_plugins.writer_screen import plugin
 
-    assert plugin.kind == "writer" and plugin.name == "screen"
+    assert Registry().load("writer", "screen") is plugin
+    manager = pluggy.PluginManager("oval")
+    manager.add_hookspecs(hookspecs)
+    manager.register(plugin, name="writer.screen")
+    manager.check_pending()
+    assert manager.get_hookcallers(plugin)
 
 
 # ------------------------------------------------------------ conformance
