@@ -1,9 +1,9 @@
 """The things a user does — run, pack, plot — as functions, one implementation for
 the command line and for Python.
 
-``oval run`` calls :func:`run`; ``oval pack`` and ``oval plot`` call the
-same functions of :mod:`oval_core.apps.pack` and
-:mod:`oval_core.plotting.framework` that :func:`pack` and :func:`plot` call,
+``oval run`` calls ``run``; ``oval pack`` and ``oval plot`` call the
+same functions of ``oval_core.apps.pack`` and
+``oval_core.plotting.framework`` that ``pack`` and ``plot`` call,
 with the same options and defaults.
 """
 
@@ -41,12 +41,12 @@ def run(
     extra_plugins: Sequence[str] = (),
     checkpoint_every: int | float | None = None,
 ) -> Result:
-    """Run ``scene`` and return its :class:`~oval_core.result.Result`.
+    """Run ``scene`` and return its ``Result``.
 
     Parameters
     ----------
     scene : Scene
-        From :meth:`Scene.from_legacy`, :meth:`Scene.from_toml` or built in
+        From ``Scene.from_legacy``, ``Scene.from_toml`` or built in
         code. It is not changed.
     out : folder or None
         Where the scene's writers put their files (A-, B-file …); None: a
@@ -107,7 +107,7 @@ def run(
 
 @dataclass
 class Packed:
-    """One assembly made by :func:`pack`: the assembly, the report of Table 5's
+    """One assembly made by ``pack``: the assembly, the report of Table 5's
     attributes (void ratio, coordination, mean overlap … see docs/pack.md)
     and the D-file written (None when no ``output`` was given)."""
 

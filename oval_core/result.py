@@ -1,12 +1,12 @@
-"""What a run leaves, as Python objects: :class:`Result` and :class:`Snapshot`.
+"""What a run leaves, as Python objects: ``Result`` and ``Snapshot``.
 
-A :class:`Result` comes from :func:`oval.run` (records collected while the
-run goes) or from :func:`read` (a finished run's output folder or its HDF5
+A ``Result`` comes from ``oval.run`` (records collected while the
+run goes) or from ``read`` (a finished run's output folder or its HDF5
 archive). Either way it offers the macro records as numpy arrays
-(:attr:`Result.records`) and as an ``xarray.Dataset`` (:attr:`Result.macro`,
+(``Result.records``) and as an ``xarray.Dataset`` (``Result.macro``,
 dimension ``record``, each variable with its meaning and units), the run
 summary, the final state where known, and the micro snapshots of the
-G-files or of the archive (:meth:`Result.snapshot`).
+G-files or of the archive (``Result.snapshot``).
 """
 
 from __future__ import annotations
@@ -122,7 +122,7 @@ class Snapshot:
     ``fabric`` are dicts of numpy arrays as the G-file holds them
     (contacts: ``i``, ``j``, ``normal``, ``fn`` (compression positive),
     ``ft``, ``branch``, ``point``, ``sliding`` …); ``attrs`` the scalars
-    (``timer``, ``segment``, ``d50`` …); :attr:`graph` the particle graph
+    (``timer``, ``segment``, ``d50`` …); ``graph`` the particle graph
     (2D). ``source`` is the file it was read from.
     """
 
@@ -151,7 +151,7 @@ class Snapshot:
 
     @property
     def graph(self):
-        """The :class:`~oval_core.analysis.Graph` of the state (2D), or None."""
+        """The ``Graph`` of the state (2D), or None."""
         from oval_core.analysis import Graph
 
         arrays = self.data.get("graph")
@@ -178,11 +178,11 @@ class Result:
         ``energy_residual``, ``stopped`` (None or why); what is known when
         read back.
     final : Snapshot or None
-        The state at the end of the run (from :func:`oval.run`), or the
+        The state at the end of the run (from ``oval.run``), or the
         last snapshot of an archive.
     final_assembly : Assembly or None
         The end state as an assembly, ready for ``write_dfile`` or a next
-        scene (from :func:`oval.run`, or a ``D<name>`` end file).
+        scene (from ``oval.run``, or a ``D<name>`` end file).
     """
 
     name: str

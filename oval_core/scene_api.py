@@ -1,10 +1,10 @@
 """Scenes and segments for Python users: readable names over the manual's codes.
 
-:class:`Scene` and :class:`Segment` are the core's dataclasses
-(:mod:`oval_core.scene`) with what a notebook needs on top: loading
-(:meth:`Scene.from_legacy`, :meth:`Scene.from_toml`), building in code
-(:meth:`Scene.new`), writing (:meth:`Scene.to_toml`), plugin selection
-(:meth:`Scene.use`) and segments written with readable keywords
+``Scene`` and ``Segment`` are the core's dataclasses
+(``oval_core.scene``) with what a notebook needs on top: loading
+(``Scene.from_legacy``, ``Scene.from_toml``), building in code
+(``Scene.new``), writing (``Scene.to_toml``), plugin selection
+(``Scene.use``) and segments written with readable keywords
 (``control``, ``rates``, ``goal``, ``final`` …) as well as the RunFile's
 (``icontr``, ``defrat``, ``igoal``, ``finalv`` …). Both are subclasses, so
 everything that takes a core scene takes these, and a segment compares
@@ -139,7 +139,7 @@ class Segment(_core.Segment):
     ==================  ==========  ===============================================
 
     Every value is checked as in a RunFile; a bad one raises
-    :class:`~oval_core.errors.InputError` naming the field.
+    ``InputError`` naming the field.
 
     Example: compression in x2 with σ11 held, for 2000 time units::
 
@@ -216,11 +216,11 @@ def _as_segment(segment) -> Segment:
 class Scene(_core.Scene):
     """Everything a run needs: the assembly, the parameters, the path, the plugins.
 
-    Load one (:meth:`from_legacy`, :meth:`from_toml`) or build one
-    (:meth:`new`); choose plugins with :meth:`use`; run it with
-    :func:`oval.run`. ``segments`` (also ``path``) is a list of
-    :class:`Segment`; ``params`` the RunFile's general parameters
-    (:class:`~oval_core.scene.RunParameters`, the manual's names).
+    Load one (``from_legacy``, ``from_toml``) or build one
+    (``new``); choose plugins with ``use``; run it with
+    ``oval.run``. ``segments`` (also ``path``) is a list of
+    ``Segment``; ``params`` the RunFile's general parameters
+    (``RunParameters``, the manual's names).
     """
 
     def __init__(self, *args, **given) -> None:
@@ -264,9 +264,9 @@ class Scene(_core.Scene):
     ) -> Scene:
         """A scene built in code.
 
-        ``assembly``: an :class:`~oval_core.scene.Assembly`, the path of a
-        D-file, or what :func:`oval.pack` returns. ``segments``:
-        :class:`Segment` objects (or mappings of their fields). ``params``:
+        ``assembly``: an ``Assembly``, the path of a
+        D-file, or what ``oval.pack`` returns. ``segments``:
+        ``Segment`` objects (or mappings of their fields). ``params``:
         RunFile parameters by the manual's names (``algori=2``, ``frict=0.5``,
         ``pcrit=(0.05, 0.05, 0.0)`` …), the rest at their defaults. Plugins
         follow OVAL's choices (shape from kshape, contact from imodel,
@@ -308,7 +308,7 @@ class Scene(_core.Scene):
         ``plugin_params[key]`` (what a TOML scene's ``[plugin_params."key"]``
         holds), e.g. ``scene.use("contact.hertz_mindlin", G=29e9, nu=0.15)``.
         Only the plugins' metadata is read here; an unknown name raises
-        :class:`~oval_core.errors.PluginError` listing those of its kind.
+        ``PluginError`` listing those of its kind.
         """
         from oval_core.registry import find_plugins
 
