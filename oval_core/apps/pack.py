@@ -1205,10 +1205,12 @@ def pack(
     aspect : str, float, (low, high) or None
         Aspect ratios (long axis / short axis), uniform. The D-file's ratio
         column is 1/aspect for ovals (height/width, which eq. (2) bounds for
-        ``beta``) and min(aspect, 1/aspect) for ellipses (minor/major).
-        Default for ovals and ellipses ``uniform:1.05,1.40`` (Table 5's).
+        ``beta``) and min(aspect, 1/aspect) for ellipses (minor/major); for
+        ovoids it is the aspect itself, axial/transverse (Table 5's
+        footnotes: oblate 0.65–1.00, prolate 1.00–1.60, mixed 0.65–1.60).
+        Default for ovals, ellipses and ovoids ``uniform:1.05,1.40``.
     beta : float
-        Splice angle of ovals in degrees (D-file line 4), default 45.
+        Splice angle of ovals and ovoids in degrees (D-file line 4), default 45.
     dim_ratio : sequence or str
         Side proportions of the cell (default square / cubic).
     target_void_ratio, target_pressure, target_overlap : float
@@ -1422,7 +1424,7 @@ def format_report(path, report: dict) -> str:
     "--shape",
     required=True,
     metavar="NAME",
-    help="Shape plugin: circle, oval, ellipse, sphere, or a third-party shape.",
+    help="Shape plugin: circle, oval, ellipse, sphere, ovoid, or a third-party shape.",
 )
 @click.option("-n", "n", required=True, type=int, help="Number of particles.")
 @click.option(
@@ -1449,14 +1451,15 @@ def format_report(path, report: dict) -> str:
     "--aspect",
     default=None,
     metavar="SPEC",
-    help="Aspect ratios of ovals/ellipses: uniform:MIN,MAX or one number "
+    help="Aspect ratios of ovals/ellipses/ovoids (ovoids: axial/transverse, oblate < 1 < "
+    "prolate): uniform:MIN,MAX or one number "
     f"[default {DEFAULT_ASPECT}].",
 )
 @click.option(
     "--beta",
     default=None,
     type=float,
-    help=f"Splice angle of ovals, degrees (D-file line 4) [default {DEFAULT_BETA:g}].",
+    help=f"Splice angle of ovals and ovoids, degrees (D-file line 4) [default {DEFAULT_BETA:g}].",
 )
 @click.option(
     "--target-void-ratio",
