@@ -322,27 +322,25 @@ def test_cli_series_files(tmp_path):
 
 # ------------------------------------------------------------------ other shapes
 def usable_shape(name):
-    """The shape plugin, or skip when it is missing or cannot run two touching particles."""
+    """The shape plugin, checked to run two touching particles first (so that a
+    broken plugin fails here, naming what broke, not somewhere in the pack)."""
     from oval_core.registry import Registry
     from oval_core.scene import Assembly
 
-    try:
-        plugin = Registry().load("shape", name)
-        pos = np.array([[2.0, 2.0, 0.0], [2.9, 2.0, 0.0]])
-        a = Assembly(
-            kshape=plugin.kshape,
-            dim=2,
-            xcell=np.diag([10.0, 10.0, 1.0]),
-            shape_params=np.array([[0.5, 0.8], [0.5, 0.8]]),
-            positions=pos,
-            orientations=np.zeros((2, 1)),
-            beta=45.0 if plugin.kshape == 2 else None,
-            source="<probe>",
-        )
-        run = fresh_run(a, name)
-        assert run.summary_start["contacts"] == 1
-    except Exception as exc:  # noqa: BLE001 - any failure means "not usable yet"
-        pytest.skip(f"shape plugin '{name}' is not usable: {type(exc).__name__}: {exc}")
+    plugin = Registry().load("shape", name)
+    pos = np.array([[2.0, 2.0, 0.0], [2.9, 2.0, 0.0]])
+    a = Assembly(
+        kshape=plugin.kshape,
+        dim=2,
+        xcell=np.diag([10.0, 10.0, 1.0]),
+        shape_params=np.array([[0.5, 0.8], [0.5, 0.8]]),
+        positions=pos,
+        orientations=np.zeros((2, 1)),
+        beta=45.0 if plugin.kshape == 2 else None,
+        source="<probe>",
+    )
+    run = fresh_run(a, name)
+    assert run.summary_start["contacts"] == 1, f"two touching {name}s give no contact"
     return plugin
 
 
