@@ -264,6 +264,12 @@ class BoundaryPlugin:
         """How many rigid walls the boundary has (rows of ``wall_planes``)."""
         return 0
 
+    def output_columns(self, run) -> dict:
+        """Scalars each output record carries for this boundary (its
+        ``record["extra"]``: the A-file's extra columns, the archive): rigid
+        walls' positions and stresses; none for periodic sides."""
+        return {}
+
     def place_walls(self, run) -> None:
         """Called once the state is built and before the first neighbour
         search, when the boundary has walls: it may move the particles into

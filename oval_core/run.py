@@ -537,7 +537,7 @@ class Run:
 
         boundary = self.boundary
         nwall = int(boundary.wall_count(self)) if getattr(boundary, "walls", False) else 0
-        wparams = self.mparams
+        wparams = self.mparams.copy()  # unused without walls
         if nwall:
             boundary.place_walls(self)
             self.V0 = self.cell_volume()
@@ -828,6 +828,8 @@ class Run:
             "extra": {},
         }
         record["energy_residual"] = self.energy_residual(record)
+        # the boundary's own columns (rigid walls: their positions and stresses)
+        record["extra"].update(self.boundary.output_columns(self))
         if extra:
             from oval_core.analysis import afile_extra
 

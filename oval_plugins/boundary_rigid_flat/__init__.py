@@ -17,9 +17,11 @@ which then holds the wall force over the wall area.
 
 from __future__ import annotations
 
+import importlib
+
 import numpy as np
 
-from oval_core.api import BoundaryPlugin, InputError
+from oval_core.api import BoundaryPlugin, InputError, PluginError
 
 AXES = {"x1": 0, "x2": 1, "x3": 2}
 
@@ -92,6 +94,13 @@ class RigidFlat(BoundaryPlugin):
                     "(a later segment repeats the value or gives 0)",
                     file=where, line=segment.line, field="iflexc",
                 )  # fmt: skip
+        module = importlib.import_module(run.shape.kernel_module)
+        if not hasattr(module, "wall_contact"):
+            raise PluginError(
+                f"shape.{run.shape.name} gives no wall_contact in {run.shape.kernel_module}, "
+                "so its particles cannot touch rigid walls; a shape plugin adds "
+                "wall_contact(params, orient, i, nx, ny, nz, distance) (docs/boundaries.md)"
+            )
         if scene.segments and walled is not None and not scene.segments[0].iflexc:
             raise InputError(
                 f"iflexc = {walled} on a later segment: rigid-flat walls are given on the first "
@@ -112,6 +121,28 @@ class RigidFlat(BoundaryPlugin):
     def parameters(self, run) -> np.ndarray:
         walls = [(axis, side) for axis in self.axes(run) for side in (0, 1)]
         return np.array([len(walls), *[x for wall in walls for x in wall]], dtype=np.float64)
+
+    def output_columns(self, run) -> dict:
+        """Per wall (``wall_x2lo``: the x2 face through the origin, ``wall_x2hi``
+        the opposite one): ``_pos``, its distance from the origin along the
+        direction's face normal, and ``_stress``, the normal force it exerts
+        on the particles over its area (compression negative, as OVAL's
+        stresses)."""
+        H = run.F @ run.H0
+        inverse = np.linalg.inv(H)
+        dim = run.dim
+        volume = abs(np.linalg.det(H)) if dim == 3 else abs(H[0, 0] * H[1, 1] - H[0, 1] * H[1, 0])
+        walls = run.walls
+        columns = {}
+        for k, (axis, side) in enumerate((a, s) for a in self.axes(run) for s in (0, 1)):
+            normal = inverse[axis] / np.linalg.norm(inverse[axis])
+            width = 1.0 / np.linalg.norm(inverse[axis])
+            area = volume / width
+            inward = normal if side == 0 else -normal
+            name = f"wall_x{axis + 1}{'lo' if side == 0 else 'hi'}"
+            columns[f"{name}_pos"] = float(width * side)
+            columns[f"{name}_stress"] = float(-(walls.force[k] @ inward) / area)
+        return columns
 
     def place_walls(self, run) -> None:
         """Put every particle inside the cell in the walled directions (a
