@@ -136,6 +136,7 @@ class Run:
         self._check_assembly()
         self._settle_time_step()
         self._check_segments()
+        self._check_plugin_params()
         self._compose()
         self.nupd = 0
         self.iout = 0
@@ -284,6 +285,40 @@ class Run:
             "values whose ratios floating point can hold (OVAL's samples use kn = 1, dt = 0)",
             file=self.scene.runfile or None, field=field,
         )  # fmt: skip
+
+    def _check_plugin_params(self) -> None:
+        """``plugin_params`` name plugins the scene selects, and the keys and
+        values a plugin declares (``declared_parameters``: name → (check,
+        allowed)); a typo is named with the closest known spelling."""
+        import difflib
+
+        file = self.scene.runfile or None
+        selected = sorted(self.registry.loaded)
+        for key, table in self.scene.plugin_params.items():
+            if key not in self.registry.loaded:
+                if key in self.registry.found:  # a plugin another choice would use
+                    self.warnings.append(f'plugin_params."{key}" is ignored: this run does not '
+                                         f"select {key}")  # fmt: skip
+                    continue
+                close = difflib.get_close_matches(key, selected + sorted(self.registry.found), 1)
+                hint = f"; did you mean {close[0]}?" if close else ""
+                raise InputError(f"names no plugin oval knows (this scene selects "
+                                 f"{', '.join(selected)}){hint}", file=file,
+                                 field=f'plugin_params."{key}"')  # fmt: skip
+            declared = getattr(self.registry.loaded[key], "declared_parameters", None)
+            if not declared:
+                continue
+            for name, value in table.items():
+                field = f'plugin_params."{key}".{name}'
+                if name not in declared:
+                    close = difflib.get_close_matches(name, list(declared), n=1)
+                    hint = f"did you mean {close[0]}? " if close else ""
+                    raise InputError(f"{key} has no parameter {name!r}; {hint}it takes "
+                                     f"{', '.join(declared)}", file=file, field=field)  # fmt: skip
+                check, allowed = declared[name]
+                number = isinstance(value, (int, float)) and not isinstance(value, bool)
+                if not number or not math.isfinite(value) or not check(value):
+                    raise InputError(f"expected {allowed}, got {value!r}", file=file, field=field)
 
     def _check_coincident(self) -> None:
         """Two particles at one centre have no contact normal: refuse them (a

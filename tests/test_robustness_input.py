@@ -163,3 +163,28 @@ def test_oval_segment_lines_that_end_at_iflexc_read_as_zeros(tmp_path, pair):
     assert (segments[-1].imicro, segments[-1].defdot, segments[-1].iplot) == (0, 0.0, 0)
     result = run(runfile, startfile, tmp_path / "out")
     assert result.exit_code == 0, result.output
+
+
+@pytest.fixture
+def toml_scene(tmp_path, pair):
+    runfile, startfile = pair
+    result = CliRunner().invoke(main, ["convert", str(runfile), str(startfile), "-o",
+                                       str(tmp_path / "scene.toml")])  # fmt: skip
+    assert result.exit_code == 0, result.output
+    return tmp_path / "scene.toml"
+
+
+@pytest.mark.parametrize("table, words", [
+    ('[plugin_params."control.servo"]\ngain = 1e300', ("gain", "in (0, 1]", "1e+300")),
+    ('[plugin_params."control.servo"]\ngain = -1', ("gain", "in (0, 1]", "-1")),
+    ('[plugin_params."control.servo"]\ngain = "0.5"', ("gain", "got '0.5'")),
+    ('[plugin_params."control.servo"]\ngian = 0.5', ("no parameter 'gian'", "did you mean gain?")),
+    ('[plugin_params."contact.linaer"]\nkn = 2.0', ("contact.linaer", "did you mean contact.linear?")),
+])  # fmt: skip
+def test_plugin_params_are_checked_and_typos_named(tmp_path, toml_scene, table, words):
+    """gain = 1e300 ran to exit 0 with an energy residual of 0.59, gain = -1
+    with psi 1.33, and typos were ignored (item 7)."""
+    toml_scene.write_text(toml_scene.read_text() + "\n" + table + "\n")
+    result = CliRunner().invoke(main, ["run", str(toml_scene), "--out", str(tmp_path / "out")])
+    assert result.exception is None or isinstance(result.exception, SystemExit), result.exception
+    refused(result, str(toml_scene), "plugin_params", *words)

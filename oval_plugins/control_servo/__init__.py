@@ -25,10 +25,24 @@ import numpy as np
 from oval_core.api import ControlPlugin
 
 
+def _fraction(value: float) -> bool:
+    return 0.0 < value <= 1.0
+
+
 class ServoControl(ControlPlugin):
     name = "servo"
     kernel_module = "oval_plugins.control_servo.kernels"
     needs_stiffness = True
+    #: the parameters a scene may give, each with its check and what it allows
+    #: (the run refuses any other key, and values outside these ranges: a gain
+    #: above 1 overshoots the affine-stiffness estimate and the servo diverges)
+    declared_parameters = {
+        "gain": (_fraction, "a real number in (0, 1]: the fraction of the stress error "
+                 "corrected per deformation step"),
+        "integral_gain": (lambda v: 0.0 <= v <= 1.0, "a real number in [0, 1]"),
+        "max_rate": (lambda v: 0.0 < v <= 0.01, "a real number in (0, 0.01]: the largest "
+                     "strain change per deformation step"),
+    }  # fmt: skip
 
     def parameters(self, run) -> np.ndarray:
         """(gain, max_rate, integral_gain), the order of the kernel's P_* slots."""
