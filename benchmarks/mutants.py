@@ -81,84 +81,119 @@ PLOTDATA = "oval_core/plotting/data.py"
 
 MUTANTS: tuple[Mutant, ...] = (
     Mutant(
-        "no_turn", "oval_core/kernels/tangential.py",
-        "    tn = tx * nx + ty * ny + tz * nz\n", "    tn = 0.0\n",
-        (f"{PHYS}::test_tangential_force_stays_in_the_plane_of_a_turning_contact",
-         "oval_plugins/contact_linear/tests"),
+        "no_turn",
+        "oval_core/kernels/tangential.py",
+        "    tn = tx * nx + ty * ny + tz * nz\n",
+        "    tn = 0.0\n",
+        (
+            f"{PHYS}::test_tangential_force_stays_in_the_plane_of_a_turning_contact",
+            "oval_plugins/contact_linear/tests",
+        ),
         "the stored tangential spring is never turned into the present contact plane",
     ),
     Mutant(
-        "tangential_sign", LINEAR,
+        "tangential_sign",
+        LINEAR,
         "    tx -= kt * vtx * dt\n    ty -= kt * vty * dt\n    tz -= kt * vtz * dt\n",
         "    tx += kt * vtx * dt\n    ty += kt * vty * dt\n    tz += kt * vtz * dt\n",
-        (f"{PHYS}::test_oblique_sliding_impact_against_its_closed_form",
-         "oval_plugins/contact_linear/tests"),
+        (
+            f"{PHYS}::test_oblique_sliding_impact_against_its_closed_form",
+            "oval_plugins/contact_linear/tests",
+        ),
         "the tangential spring pushes along the slip",
     ),
     Mutant(
-        "coulomb_without_mu", LINEAR, "    limit = mu * fn_elastic\n",
+        "coulomb_without_mu",
+        LINEAR,
+        "    limit = mu * fn_elastic\n",
         "    limit = fn_elastic\n",
-        (f"{PHYS}::test_oblique_sliding_impact_against_its_closed_form",
-         "oval_plugins/contact_linear/tests"),
+        (
+            f"{PHYS}::test_oblique_sliding_impact_against_its_closed_form",
+            "oval_plugins/contact_linear/tests",
+        ),
         "the Coulomb limit is fn, not mu fn",
     ),
     Mutant(
-        "kn_half", LINEAR_PLUGIN,
-        "return np.array([0.5 * kn, kt,", "return np.array([kn, kt,",
-        (f"{PHYS}::test_peak_overlap_of_a_damped_impact_follows_the_damped_oscillator",
-         "tests/test_periodic.py::test_stress_of_the_lattice_matches_the_formula"),
+        "kn_half",
+        LINEAR_PLUGIN,
+        "return np.array([0.5 * kn, kt,",
+        "return np.array([kn, kt,",
+        (
+            f"{PHYS}::test_peak_overlap_of_a_damped_impact_follows_the_damped_oscillator",
+            "tests/test_periodic.py::test_stress_of_the_lattice_matches_the_formula",
+        ),
         "OVAL's kn multiplies the overlap, not the indentation (half of it)",
     ),
     Mutant(
-        "advised_dt", LINEAR_PLUGIN, "    advised_factor = 0.4\n", "    advised_factor = 0.5\n",
+        "advised_dt",
+        LINEAR_PLUGIN,
+        "    advised_factor = 0.4\n",
+        "    advised_factor = 0.5\n",
         ("tests/test_runfile.py", "oval_plugins/contact_linear/tests"),
         "the advised time step 0.5 sqrt(m/kn) instead of OVAL's 0.4",
     ),
     Mutant(
-        "damping_not_critical", "oval_core/kernels/damping.py",
+        "damping_not_critical",
+        "oval_core/kernels/damping.py",
         "    fvn = -damping * 2.0 * math.sqrt(meff * kn) * vn\n",
         "    fvn = -damping * math.sqrt(meff * kn) * vn\n",
-        (f"{PHYS}::test_peak_overlap_of_a_damped_impact_follows_the_damped_oscillator",
-         "tests/test_dynamics.py::test_contact_damping_reduces_restitution"),
+        (
+            f"{PHYS}::test_peak_overlap_of_a_damped_impact_follows_the_damped_oscillator",
+            "tests/test_dynamics.py::test_contact_damping_reduces_restitution",
+        ),
         "contact damping a fraction of sqrt(m k), not of the critical 2 sqrt(m k)",
     ),
     Mutant(
-        "hertz_exponent", HERTZ,
+        "hertz_exponent",
+        HERTZ,
         "    fn_elastic = (4.0 / 3.0) * estar * radius * overlap",
         "    fn_elastic = (4.0 / 3.0) * estar * rcurv * overlap",
         ("oval_plugins/contact_hertz_mindlin/tests",),
         "Hertz's force grows as the overlap, not its 3/2 power",
     ),
     Mutant(
-        "mindlin_4g", HERTZ, "    k0 = 8.0 * gstar * radius", "    k0 = 4.0 * gstar * radius",
+        "mindlin_4g",
+        HERTZ,
+        "    k0 = 8.0 * gstar * radius",
+        "    k0 = 4.0 * gstar * radius",
         ("oval_plugins/contact_hertz_mindlin/tests",),
         "Mindlin's tangential stiffness 4 G* a instead of 8 G* a",
     ),
     Mutant(
-        "mean_field_dropped", TEMPLATE,
+        "mean_field_dropped",
+        TEMPLATE,
         "    vx = vel[j, 0] - vel[i, 0] + lg[0] * bx + lg[1] * by - wj2 * ajy + wi2 * aiy\n"
         "    vy = vel[j, 1] - vel[i, 1] + lg[3] * bx + lg[4] * by + wj2 * ajx - wi2 * aix\n",
         "    vx = vel[j, 0] - vel[i, 0] - wj2 * ajy + wi2 * aiy\n"
         "    vy = vel[j, 1] - vel[i, 1] + wj2 * ajx - wi2 * aix\n",
-        (f"{PHYS}::test_frozen_lattice_in_simple_shear_loads_every_contact_by_the_mean_field",
-         "oval_plugins/boundary_periodic/tests"),
+        (
+            f"{PHYS}::test_frozen_lattice_in_simple_shear_loads_every_contact_by_the_mean_field",
+            "oval_plugins/boundary_periodic/tests",
+        ),
         "2D contacts do not see the mean-field velocity L.b across their branch",
     ),
     Mutant(
-        "stress_sign", TEMPLATE, "            stress[a, b] *= inv_volume\n",
+        "stress_sign",
+        TEMPLATE,
+        "            stress[a, b] *= inv_volume\n",
         "            stress[a, b] *= -inv_volume\n",
-        ("tests/test_periodic.py::test_stress_of_the_lattice_matches_the_formula",
-         "tests/test_control.py"),
+        (
+            "tests/test_periodic.py::test_stress_of_the_lattice_matches_the_formula",
+            "tests/test_control.py",
+        ),
         "stress positive in compression",
     ),
     Mutant(
-        "work_half", TEMPLATE, "    acc[A_WORK] += 0.5 * volume * work * dt\n",
+        "work_half",
+        TEMPLATE,
+        "    acc[A_WORK] += 0.5 * volume * work * dt\n",
         "    acc[A_WORK] += 0.25 * volume * work * dt\n",
         ("tests/test_micro.py", "tests/test_control.py"),
         "the boundary work integral loses half of its first half-step",
     ),
     Mutant(
-        "no_image_shift", "oval_plugins/boundary_periodic/kernels.py",
+        "no_image_shift",
+        "oval_plugins/boundary_periodic/kernels.py",
         "    bx = dx + hcell[0] * kx + hcell[1] * ky\n"
         "    by = dy + hcell[3] * kx + hcell[4] * ky\n",
         "    bx = dx\n    by = dy\n",
@@ -166,70 +201,84 @@ MUTANTS: tuple[Mutant, ...] = (
         "periodic images without their shift H.k",
     ),
     Mutant(
-        "disk_inertia_ring", "oval_plugins/shape_circle/__init__.py",
-        "inertia[:, 2] = 0.5 * radius**2", "inertia[:, 2] = radius**2",
-        (f"{PHYS}::test_oblique_sliding_impact_against_its_closed_form",
-         "tests/stability"),
+        "disk_inertia_ring",
+        "oval_plugins/shape_circle/__init__.py",
+        "inertia[:, 2] = 0.5 * radius**2",
+        "inertia[:, 2] = radius**2",
+        (f"{PHYS}::test_oblique_sliding_impact_against_its_closed_form", "tests/stability"),
         "a disk's moment of inertia m r^2 (a ring's), not m r^2 / 2",
     ),
     Mutant(
-        "oval_arc_radius", "oval_plugins/shape_oval/__init__.py",
-        "        r_end = a - d * s\n", "        r_end = a - d * c\n",
+        "oval_arc_radius",
+        "oval_plugins/shape_oval/__init__.py",
+        "        r_end = a - d * s\n",
+        "        r_end = a - d * c\n",
         ("oval_plugins/shape_oval/tests",),
         "the end arcs' radius with cos beta instead of sin beta",
     ),
     Mutant(
-        "oval_angles_radians", "oval_plugins/shape_oval/__init__.py",
+        "oval_angles_radians",
+        "oval_plugins/shape_oval/__init__.py",
         "orient[:, 0] = np.radians(np.asarray(assembly.orientations, dtype=np.float64)[:, 0])",
         "orient[:, 0] = np.asarray(assembly.orientations, dtype=np.float64)[:, 0]",
         ("oval_plugins/shape_oval/tests",),
         "the D-file's oval angles read as radians",
     ),
     Mutant(
-        "restart_without_history", "oval_core/formats/restart.py",
+        "restart_without_history",
+        "oval_core/formats/restart.py",
         '"arrays": {name: np.array(getattr(run, name), copy=True) for name in names},',
         '"arrays": {name: np.array(getattr(run, name), copy=True) * (name != "hist")'
         " for name in names},",
-        (f"{PHYS}::test_restart_file_carries_the_tangential_springs",
-         "tests/test_restart.py::test_restart_continues_bit_for_bit"),
+        (
+            f"{PHYS}::test_restart_file_carries_the_tangential_springs",
+            "tests/test_restart.py::test_restart_continues_bit_for_bit",
+        ),
         "a C-file without the contacts' tangential history",
     ),
     Mutant(
-        "bfile_columns_swapped", "oval_plugins/writer_bfile/bfile.py",
-        '        ("defout11", "1pe14.6"),\n        ("defout22", "1pe14.6"),\n',
-        '        ("defout22", "1pe14.6"),\n        ("defout11", "1pe14.6"),\n',
+        "bfile_columns_swapped",
+        "oval_plugins/writer_bfile/bfile.py",
+        '        ("defout22", "1pe14.6"),\n        ("defout12", "1pe14.6"),\n',
+        '        ("defout12", "1pe14.6"),\n        ("defout22", "1pe14.6"),\n',
         ("tests/test_legacy_layouts.py", "oval_plugins/writer_bfile/tests"),
-        "the B-file's 2D strains 11 and 22 in each other's columns",
+        "the B-file's 2D strains 22 and 12 in each other's columns",
     ),
     Mutant(
-        "dcel_faces_swapped", "oval_core/analysis/graph.py",
+        "dcel_faces_swapped",
+        "oval_core/analysis/graph.py",
         "        out[self.rows, 2] = self.f1 + 1\n        out[self.rows, 3] = self.f2 + 1\n",
         "        out[self.rows, 2] = self.f2 + 1\n        out[self.rows, 3] = self.f1 + 1\n",
         ("tests/test_legacy_layouts.py", "oval_plugins/writer_ffiles/tests"),
         "the Fc-file's F1 (face on the left of V1->V2) and F2 swapped",
     ),
     Mutant(
-        "fabric_counts_rattlers", "oval_core/analysis/fabric.py",
+        "fabric_counts_rattlers",
+        "oval_core/analysis/fabric.py",
         "    counted = (degree[i] >= MIN_CONTACTS[dim]) & (degree[j] >= MIN_CONTACTS[dim])\n",
         "    counted = np.ones(i.size, dtype=bool)\n",
         ("tests/test_micro.py",),
         "the fabric counts contacts of particles with fewer than 2 (3D: 3) contacts",
     ),
     Mutant(
-        "plot_force_sign", PLOTDATA,
+        "plot_force_sign",
+        PLOTDATA,
         "    return -np.sum(contacts.ft * contacts.tangent, axis=1)\n",
         "    return np.sum(contacts.ft * contacts.tangent, axis=1)\n",
         ("tests/test_plot_values.py", "oval_plugins/plot_types/tests"),
         "the plots' tangential force with the sign opposite to Fig. 14",
     ),
     Mutant(
-        "plot_mean_stress_3d", PLOTDATA, "        return -0.5 * float(np.trace(self.stress))\n",
+        "plot_mean_stress_3d",
+        PLOTDATA,
+        "        return -0.5 * float(np.trace(self.stress))\n",
         "        return -float(np.trace(self.stress)) / 3.0\n",
         ("tests/test_plot_values.py",),
         "the plots' mean stress p with the 3D formula -tr(sigma)/3 on a 2D state",
     ),
     Mutant(
-        "pack_d50_by_count", "oval_core/apps/pack.py",
+        "pack_d50_by_count",
+        "oval_core/apps/pack.py",
         "    cumulative = np.cumsum(volume[order])\n",
         "    cumulative = np.cumsum(np.ones_like(volume[order]))\n",
         ("tests/test_pack.py",),
@@ -379,8 +428,12 @@ class Harness:
             return Outcome(mutant.name, "broken", seconds, f"pytest exit {rc}: {log[-800:]}")
         if rc == 0:
             if compiled and not (self.kernels() - before):
-                return Outcome(mutant.name, "stale", seconds,
-                                   "no new composed kernel: the cache hash missed the change")
+                return Outcome(
+                    mutant.name,
+                    "stale",
+                    seconds,
+                    "no new composed kernel: the cache hash missed the change",
+                )
             return Outcome(mutant.name, "survived", seconds, log[-800:] if self.verbose else "")
         return Outcome(mutant.name, "killed", seconds, "timeout" if rc == -1 else "", failed)
 
@@ -425,8 +478,11 @@ def main(argv=None) -> int:
         for mutant in chosen:
             outcome = harness.run(mutant)
             outcomes.append(outcome)
-            print(f"{outcome.status:9s} {mutant.name:26s} {outcome.seconds:6.1f} s  "
-                  f"{' '.join(outcome.failed)[:120]}{outcome.detail[:300]}", flush=True)
+            print(
+                f"{outcome.status:9s} {mutant.name:26s} {outcome.seconds:6.1f} s  "
+                f"{' '.join(outcome.failed)[:120]}{outcome.detail[:300]}",
+                flush=True,
+            )
     finally:
         if not args.keep:
             shutil.rmtree(folder, ignore_errors=True)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
@@ -14,10 +15,28 @@ SHARED = REPO.parent / "shared"
 STARTFILES = SHARED / "reference" / "startfiles"
 
 
+def in_ci() -> bool:
+    """True when the suite runs in CI (``CI`` set and not "0"/"false"): what a
+    developer's checkout may lack, such as ../shared, must be there."""
+    return os.environ.get("CI", "").strip().lower() not in ("", "0", "false", "no")
+
+
+def pytest_sessionstart(session):
+    if in_ci() and not STARTFILES.is_dir():
+        pytest.exit(
+            f"CI is set but {STARTFILES} is absent: the Table 5, restart, control and "
+            "micro-data checks would all skip; check out ../shared beside the repository",
+            returncode=3,
+        )
+
+
 def reference_startfile(name: str) -> Path:
-    """One of OVAL's own sample assemblies (Table 5); skip when ../shared is absent."""
+    """One of OVAL's own sample assemblies (Table 5); skip when ../shared is
+    absent on a developer's machine, fail in CI."""
     path = STARTFILES / name
     if not path.exists():
+        if in_ci():
+            pytest.fail(f"{path} is not available (../shared absent) and CI is set")
         pytest.skip(f"{path} is not available (../shared absent)")
     return path
 
