@@ -19,7 +19,9 @@ Caches. numba keeps compiled kernels beside each source file (keyed by the
 file's mtime and size) and oval keeps its composed kernels under
 ``$OVAL_CACHE_DIR`` (keyed by a hash of the composed source and every module
 it imports). The copy has its own of both, so nothing of the real tree is
-used or touched. A mutated file gets a distinct mtime, and the numba caches
+touched; they start as copies of the real tree's entries for the sources
+that are identical (``--cold``: empty), which numba and the hash then hold
+to the same rules as anywhere. A mutated file gets a distinct mtime, and the numba caches
 of every module that imports it (directly or not) are deleted before and
 after the mutant runs: numba does not notice when a function a cached one
 calls was changed in another file. For a mutant of a kernel module the
@@ -86,8 +88,8 @@ MUTANTS: tuple[Mutant, ...] = (
         "    tn = tx * nx + ty * ny + tz * nz\n",
         "    tn = 0.0\n",
         (
+            "oval_plugins/contact_linear/tests/test_linear.py::test_conformance",
             f"{PHYS}::test_tangential_force_stays_in_the_plane_of_a_turning_contact",
-            "oval_plugins/contact_linear/tests",
         ),
         "the stored tangential spring is never turned into the present contact plane",
     ),
@@ -97,8 +99,8 @@ MUTANTS: tuple[Mutant, ...] = (
         "    tx -= kt * vtx * dt\n    ty -= kt * vty * dt\n    tz -= kt * vtz * dt\n",
         "    tx += kt * vtx * dt\n    ty += kt * vty * dt\n    tz += kt * vtz * dt\n",
         (
+            "oval_plugins/contact_linear/tests/test_linear.py::test_conformance",
             f"{PHYS}::test_oblique_sliding_impact_against_its_closed_form",
-            "oval_plugins/contact_linear/tests",
         ),
         "the tangential spring pushes along the slip",
     ),
@@ -108,8 +110,8 @@ MUTANTS: tuple[Mutant, ...] = (
         "    limit = mu * fn_elastic\n",
         "    limit = fn_elastic\n",
         (
+            "oval_plugins/contact_linear/tests/test_linear.py::test_conformance",
             f"{PHYS}::test_oblique_sliding_impact_against_its_closed_form",
-            "oval_plugins/contact_linear/tests",
         ),
         "the Coulomb limit is fn, not mu fn",
     ),
@@ -119,6 +121,7 @@ MUTANTS: tuple[Mutant, ...] = (
         "return np.array([0.5 * kn, kt,",
         "return np.array([kn, kt,",
         (
+            "oval_plugins/contact_linear/tests/test_linear.py::test_kn_multiplies_the_indentation",
             f"{PHYS}::test_peak_overlap_of_a_damped_impact_follows_the_damped_oscillator",
             "tests/test_periodic.py::test_stress_of_the_lattice_matches_the_formula",
         ),
@@ -129,7 +132,10 @@ MUTANTS: tuple[Mutant, ...] = (
         LINEAR_PLUGIN,
         "    advised_factor = 0.4\n",
         "    advised_factor = 0.5\n",
-        ("tests/test_runfile.py", "oval_plugins/contact_linear/tests"),
+        (
+            "oval_plugins/contact_linear/tests/test_linear.py::test_advised_step_is_ovals",
+            "tests/test_runfile.py",
+        ),
         "the advised time step 0.5 sqrt(m/kn) instead of OVAL's 0.4",
     ),
     Mutant(
@@ -138,6 +144,7 @@ MUTANTS: tuple[Mutant, ...] = (
         "    fvn = -damping * 2.0 * math.sqrt(meff * kn) * vn\n",
         "    fvn = -damping * math.sqrt(meff * kn) * vn\n",
         (
+            "oval_plugins/contact_linear/tests/test_linear.py::test_conformance",
             f"{PHYS}::test_peak_overlap_of_a_damped_impact_follows_the_damped_oscillator",
             "tests/test_dynamics.py::test_contact_damping_reduces_restitution",
         ),
@@ -148,7 +155,10 @@ MUTANTS: tuple[Mutant, ...] = (
         HERTZ,
         "    fn_elastic = (4.0 / 3.0) * estar * radius * overlap",
         "    fn_elastic = (4.0 / 3.0) * estar * rcurv * overlap",
-        ("oval_plugins/contact_hertz_mindlin/tests",),
+        (
+            "oval_plugins/contact_hertz_mindlin/tests/test_hertz_mindlin.py::test_conformance",
+            "oval_plugins/contact_hertz_mindlin/tests",
+        ),
         "Hertz's force grows as the overlap, not its 3/2 power",
     ),
     Mutant(
@@ -188,7 +198,10 @@ MUTANTS: tuple[Mutant, ...] = (
         TEMPLATE,
         "    acc[A_WORK] += 0.5 * volume * work * dt\n",
         "    acc[A_WORK] += 0.25 * volume * work * dt\n",
-        ("tests/test_micro.py", "tests/test_control.py"),
+        (
+            "tests/test_control.py",
+            "tests/test_kernel_stages.py",
+        ),
         "the boundary work integral loses half of its first half-step",
     ),
     Mutant(
@@ -197,7 +210,10 @@ MUTANTS: tuple[Mutant, ...] = (
         "    bx = dx + hcell[0] * kx + hcell[1] * ky\n"
         "    by = dy + hcell[3] * kx + hcell[4] * ky\n",
         "    bx = dx\n    by = dy\n",
-        ("tests/test_periodic.py", "oval_plugins/boundary_periodic/tests"),
+        (
+            "oval_plugins/boundary_periodic/tests",
+            "tests/test_periodic.py",
+        ),
         "periodic images without their shift H.k",
     ),
     Mutant(
@@ -205,7 +221,11 @@ MUTANTS: tuple[Mutant, ...] = (
         "oval_plugins/shape_circle/__init__.py",
         "inertia[:, 2] = 0.5 * radius**2",
         "inertia[:, 2] = radius**2",
-        (f"{PHYS}::test_oblique_sliding_impact_against_its_closed_form", "tests/stability"),
+        (
+            "oval_plugins/shape_circle/tests",
+            f"{PHYS}::test_oblique_sliding_impact_against_its_closed_form",
+            "tests/stability",
+        ),
         "a disk's moment of inertia m r^2 (a ring's), not m r^2 / 2",
     ),
     Mutant(
@@ -257,7 +277,10 @@ MUTANTS: tuple[Mutant, ...] = (
         "oval_core/analysis/fabric.py",
         "    counted = (degree[i] >= MIN_CONTACTS[dim]) & (degree[j] >= MIN_CONTACTS[dim])\n",
         "    counted = np.ones(i.size, dtype=bool)\n",
-        ("tests/test_micro.py",),
+        (
+            "tests/test_micro.py::test_fabric_by_hand_from_the_candidate_list",
+            "tests/test_micro.py::test_fabric_3d_counts_particles_with_three_contacts",
+        ),
         "the fabric counts contacts of particles with fewer than 2 (3D: 3) contacts",
     ),
     Mutant(
@@ -281,7 +304,10 @@ MUTANTS: tuple[Mutant, ...] = (
         "oval_core/apps/pack.py",
         "    cumulative = np.cumsum(volume[order])\n",
         "    cumulative = np.cumsum(np.ones_like(volume[order]))\n",
-        ("tests/test_pack.py",),
+        (
+            "tests/test_pack.py::test_report_agrees_with_a_fresh_run_of_the_written_file",
+            "tests/test_pack.py::test_spheres",
+        ),
         "D50 the median by count, not by mass",
     ),
 )
@@ -304,6 +330,37 @@ def export(revision: str | None, dest: Path) -> None:
         if source.is_file():
             (dest / name).parent.mkdir(parents=True, exist_ok=True)
             shutil.copy2(source, dest / name)
+
+
+def user_kernel_cache() -> Path:
+    """Where this machine's oval keeps its composed kernels (as oval_core.compose)."""
+    if os.environ.get("OVAL_CACHE_DIR"):
+        return Path(os.environ["OVAL_CACHE_DIR"]) / "kernels"
+    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(base) / "oval" / "kernels"
+
+
+def seed_caches(tree: Path, cache: Path) -> int:
+    """Start the copy warm: for every source file identical to the real tree's,
+    take the real file's mtime and numba's cached code beside it, and copy the
+    composed kernels. numba checks each entry against its source's mtime and
+    size, and a composed kernel's name is the hash of all it imports, so only
+    what still matches the copy's sources is ever used. Returns the files seeded."""
+    seeded = 0
+    for path in tree.rglob("*.py"):
+        real = ROOT / path.relative_to(tree)
+        if not real.is_file() or real.read_bytes() != path.read_bytes():
+            continue
+        stat = real.stat()
+        os.utime(path, ns=(stat.st_atime_ns, stat.st_mtime_ns))
+        for cached in real.parent.glob(f"__pycache__/{real.stem}.*.nb[ic]"):
+            (path.parent / "__pycache__").mkdir(exist_ok=True)
+            shutil.copy2(cached, path.parent / "__pycache__" / cached.name)
+            seeded += 1
+    kernels = user_kernel_cache()
+    if kernels.is_dir():
+        shutil.copytree(kernels, cache / "kernels", dirs_exist_ok=True)
+    return seeded
 
 
 def module_name(tree: Path, path: Path) -> str:
@@ -446,6 +503,11 @@ def main(argv=None) -> int:
     parser.add_argument("--list", action="store_true", help="list the mutants and exit")
     parser.add_argument("--json", type=Path, help="write the outcomes here")
     parser.add_argument("--keep", action="store_true", help="keep the temporary copy")
+    parser.add_argument(
+        "--cold",
+        action="store_true",
+        help="start with empty caches (compile everything in the copy)",
+    )
     parser.add_argument("--timeout", type=float, default=400.0, help="seconds per pytest run")
     parser.add_argument("-v", "--verbose", action="store_true")
     args = parser.parse_args(argv)
@@ -463,6 +525,8 @@ def main(argv=None) -> int:
     shared = ROOT.parent / "shared"
     if shared.exists():
         (folder / "shared").symlink_to(shared)
+    if not args.cold:
+        seed_caches(tree, folder / "cache")
     harness = Harness(tree, folder / "cache", args.timeout, args.verbose)
     started = time.perf_counter()
     try:
