@@ -428,8 +428,10 @@ class Outcome:
 
 
 class Harness:
-    def __init__(self, tree: Path, cache: Path, timeout: float, verbose: bool) -> None:
+    def __init__(self, tree: Path, cache: Path, timeout: float, verbose: bool,
+                 every: bool = False) -> None:  # fmt: skip
         self.tree, self.cache, self.timeout, self.verbose = tree, cache, timeout, verbose
+        self.every = every
         self.env = dict(os.environ, PYTHONPATH=str(tree), OVAL_CACHE_DIR=str(cache),
                         PYTHONDONTWRITEBYTECODE="1")  # fmt: skip
         for name in ("NUMBA_CACHE_DIR", "NUMBA_DISABLE_JIT", "PYTEST_ADDOPTS"):
@@ -444,7 +446,8 @@ class Harness:
             raise SystemExit(f"the copy imports oval_core from {out}, not from {self.tree}")
 
     def pytest(self, tests) -> tuple[int, str, list[str]]:
-        command = [sys.executable, "-m", "pytest", "-q", "-x", "-p", "no:cacheprovider",
+        first = [] if self.every else ["-x"]  # -x: the first failure kills the mutant
+        command = [sys.executable, "-m", "pytest", "-q", *first, "-p", "no:cacheprovider",
                    "--no-header", "-rf", *tests]  # fmt: skip
         try:
             done = subprocess.run(command, cwd=self.tree, env=self.env, capture_output=True,
@@ -510,6 +513,9 @@ def main(argv=None) -> int:
     )
     parser.add_argument("--timeout", type=float, default=400.0, help="seconds per pytest run")
     parser.add_argument("-v", "--verbose", action="store_true")
+    parser.add_argument("--every", action="store_true",
+                        help="run all of each mutant's tests (not up to the first failure) "
+                        "and list every test that fails: which tests kill it")  # fmt: skip
     args = parser.parse_args(argv)
     chosen = [m for m in MUTANTS if not args.names or m.name in args.names]
     unknown = set(args.names) - {m.name for m in MUTANTS}
@@ -527,7 +533,7 @@ def main(argv=None) -> int:
         (folder / "shared").symlink_to(shared)
     if not args.cold:
         seed_caches(tree, folder / "cache")
-    harness = Harness(tree, folder / "cache", args.timeout, args.verbose)
+    harness = Harness(tree, folder / "cache", args.timeout, args.verbose, args.every)
     started = time.perf_counter()
     try:
         harness.check_import()
@@ -544,7 +550,7 @@ def main(argv=None) -> int:
             outcomes.append(outcome)
             print(
                 f"{outcome.status:9s} {mutant.name:26s} {outcome.seconds:6.1f} s  "
-                f"{' '.join(outcome.failed)[:120]}{outcome.detail[:300]}",
+                f"{' '.join(outcome.failed)[: 4000 if args.every else 120]}{outcome.detail[:300]}",
                 flush=True,
             )
     finally:
