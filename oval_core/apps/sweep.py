@@ -905,9 +905,20 @@ def local_cluster(workers: int = 0, threads: int = 1):
 
     n = workers or max(1, usable_cores() // threads)
     env = {key: str(threads) for key in THREAD_ENV}
-    has_dashboard = importlib.util.find_spec("bokeh") is not None
+    dashboard = None  # the dashboard needs bokeh
+    if importlib.util.find_spec("bokeh") is not None:
+        dashboard = ":8787" if _port_free(8787) else ":0"  # Dask's usual port, else any
     return LocalCluster(n_workers=n, threads_per_worker=threads, processes=True, env=env,
-                        dashboard_address=":8787" if has_dashboard else None)  # fmt: skip
+                        dashboard_address=dashboard)  # fmt: skip
+
+
+def _port_free(port: int) -> bool:
+    with socket.socket() as probe:
+        try:
+            probe.bind(("", port))
+        except OSError:
+            return False
+    return True
 
 
 def connect(scheduler: str):
@@ -1271,7 +1282,9 @@ def write_report_svg(ds, path: str | Path, x: str = "strain", y: str = "stress_r
         std_y = ys.std(axis=0, ddof=1)[keep] if len(ys) > 1 else np.zeros(keep.sum())
         label = ", ".join(f"{d}={_coordinate(v)}" for d, v in row["labels"].items()) or "all"
         series.append((f"{label} (n={int(ok.sum())})", mean_x, mean_y, std_y))
-    width, height, left, right, top, bottom = 760, 500, 80, 230, 50, 60
+    longest = max((len(name) for name, *_ in series), default=0)
+    right = max(230, int(5.6 * longest) + 60)  # room for the legend's labels
+    width, height, left, top, bottom = 530 + right, 500, 80, 50, 60
     plot_w, plot_h = width - left - right, height - top - bottom
     drawing = svgwrite.Drawing(str(path), size=(width, height), profile="full")
     drawing.add(drawing.rect((0, 0), (width, height), fill="white"))
