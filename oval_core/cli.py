@@ -13,7 +13,7 @@ from pathlib import Path
 import click
 
 from oval_core import __version__
-from oval_core.errors import InputError, PluginError, user_errors
+from oval_core.errors import InputError, PluginError, SimulationError, user_errors
 
 #: kinds a --with option replaces (the others add to the scene's list)
 SINGLE_KINDS = ("shape", "contact", "boundary", "control", "body")
@@ -99,7 +99,11 @@ def run_command(runfile, startfile, out_dir, with_plugins, overwrite, resume, ch
         guard_out_dir(scene, Path(out_dir), overwrite)
     run = Run(scene, out_dir=out_dir)
     run.checkpoint_every = every
-    summary = run.run()
+    try:
+        summary = run.run()
+    except OSError as exc:  # the folder or the disk, not the scene: one line, exit 3
+        raise SimulationError(f"could not write {exc.filename or out_dir}: "
+                              f"{exc.strerror or exc}") from None  # fmt: skip
     if summary.get("stopped"):
         sys.exit(143 if str(summary["stopped"]).startswith("terminated") else 130)
 

@@ -1131,8 +1131,12 @@ class Run:
                 stopped += f" (continue it with: oval run --resume {self.out_dir})"
         except SimulationError as exc:
             stopped = str(exc)
-            self._finish(started, stopped)
+            self._finish_after_error(started, stopped)
             raise
+        except OSError as exc:  # a full disk, a quota, a folder made read-only
+            stopped = f"could not write {exc.filename or self.out_dir}: {exc.strerror or exc}"
+            self._finish_after_error(started, stopped)
+            raise SimulationError(stopped) from None
         finally:
             for signum, handler in previous.items():
                 signal.signal(signum, handler)
@@ -1182,6 +1186,14 @@ class Run:
         self._last_checkpoint = (time.perf_counter(), self.step_count)
         return every if isinstance(every, int) else None
 
+    def _finish_after_error(self, started: float, stopped: str) -> None:
+        """End the run's writers after it stopped; a disk that is full stays
+        full, so what cannot be written now is not a second error."""
+        try:
+            self._finish(started, stopped)
+        except (OSError, SimulationError):
+            pass
+
     def _finish(self, started: float, stopped) -> dict:
         wall = time.perf_counter() - started
         record = self.macro(extra=False)
@@ -1197,10 +1209,18 @@ class Run:
             "energy_residual": record["energy_residual"],
             "stopped": stopped,
         }
+        failed = None
         if stopped is None and self.params.iend:
-            self.write_end_file(self.params.iend)
+            try:
+                self.write_end_file(self.params.iend)
+            except OSError as exc:  # a full disk: the run's other files still end well
+                summary["stopped"] = (f"could not write the end file (iend = {self.params.iend}) "
+                                      f"in {self.out_dir}: {exc.strerror or exc}")  # fmt: skip
+                failed = SimulationError(summary["stopped"])
         self.summary = summary
         self.registry.hook.oval_run_end(run=self, summary=summary)
+        if failed is not None:
+            raise failed
         return summary
 
     def _run_segment(self, segment) -> None:

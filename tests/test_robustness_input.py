@@ -179,7 +179,8 @@ def toml_scene(tmp_path, pair):
     ('[plugin_params."control.servo"]\ngain = -1', ("gain", "in (0, 1]", "-1")),
     ('[plugin_params."control.servo"]\ngain = "0.5"', ("gain", "got '0.5'")),
     ('[plugin_params."control.servo"]\ngian = 0.5', ("no parameter 'gian'", "did you mean gain?")),
-    ('[plugin_params."contact.linaer"]\nkn = 2.0', ("contact.linaer", "did you mean contact.linear?")),
+    ('[plugin_params."contact.linaer"]\nkn = 2.0',
+     ("contact.linaer", "did you mean contact.linear?")),
 ])  # fmt: skip
 def test_plugin_params_are_checked_and_typos_named(tmp_path, toml_scene, table, words):
     """gain = 1e300 ran to exit 0 with an energy residual of 0.59, gain = -1
@@ -188,3 +189,62 @@ def test_plugin_params_are_checked_and_typos_named(tmp_path, toml_scene, table, 
     result = CliRunner().invoke(main, ["run", str(toml_scene), "--out", str(tmp_path / "out")])
     assert result.exception is None or isinstance(result.exception, SystemExit), result.exception
     refused(result, str(toml_scene), "plugin_params", *words)
+
+
+def run_with_file_limit(tmp_path, runfile, startfile, limit, *extra):
+    """``oval run`` where no file may grow beyond ``limit`` bytes: what a full
+    disk does to a run's writes (RLIMIT_FSIZE, with SIGXFSZ ignored, makes
+    each write past it fail as ENOSPC does)."""
+    import resource
+    import signal
+    import subprocess
+    import sys
+
+    def limited():
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+        resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
+
+    command = [sys.executable, "-m", "oval_core.cli", "run", str(runfile), str(startfile),
+               "--out", str(tmp_path / "out"), *extra]  # fmt: skip
+    return subprocess.run(command, capture_output=True, text=True, preexec_fn=limited,
+                          timeout=300)  # fmt: skip
+
+
+@pytest.mark.parametrize("limit, long", [(3000, False), (6000, True)])
+def test_a_full_disk_stops_the_run_with_whole_files(tmp_path, pair, limit, long):
+    """A full disk left an A-file ending in half a row, a segfault while an
+    HDF5 or C-file write was pending, and a .tmp behind (item 5). Now: one
+    line, exit 3, every file ends at a whole record, no temporary file."""
+    from oval_plugins.writer_afile.afile import read_afile
+    from oval_plugins.writer_bfile.bfile import read_bfile
+
+    runfile, startfile = pair
+    edit_run(runfile, {"iend": 3}, segment=0, ipts=1)
+    if long:  # the A-file fills up in the middle of the run, not the end file
+        edit_run(runfile, ipts=1, finalv=50.0)
+    # the compiled kernel in numba's cache first: its files would not fit either
+    warm = CliRunner().invoke(main, ["run", str(runfile), str(startfile), "--out",
+                                     str(tmp_path / "warm")])  # fmt: skip
+    assert warm.exit_code == 0, warm.output
+    result = run_with_file_limit(tmp_path, runfile, startfile, limit)
+    assert result.returncode == 3, result.stderr
+    assert "Traceback" not in result.stderr
+    assert result.stderr.strip().count("\n") == 0 and "oval: error:" in result.stderr
+    out = tmp_path / "out"
+    header, columns = read_afile(out / "ARun.txt")
+    assert (out / "ARun.txt").read_bytes().endswith(b"\n")
+    assert len(read_bfile(out / "BRun")["timer"]) >= len(columns["timer"]) - 1
+    assert not [p.name for p in out.iterdir() if p.name.endswith(".tmp")]
+
+
+def test_a_full_disk_under_an_hdf5_archive_is_one_line_not_a_crash(tmp_path, pair):
+    """The HDF5 library failing a write crashed the process (segfault) as it
+    shut down."""
+    runfile, startfile = pair
+    warm = CliRunner().invoke(main, ["run", str(runfile), str(startfile), "--out",
+                                     str(tmp_path / "warm"), "--with", "writer.hdf5"])  # fmt: skip
+    assert warm.exit_code == 0, warm.output
+    result = run_with_file_limit(tmp_path, runfile, startfile, 12000, "--with", "writer.hdf5")
+    assert result.returncode == 3, result.stderr
+    assert result.stderr.strip().count("\n") == 0, result.stderr
+    assert "Run.h5: the archive could not be written" in result.stderr

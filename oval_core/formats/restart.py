@@ -51,11 +51,23 @@ OPTIONAL_ARRAYS = ("cparams",)
 
 
 def _atomic(path: Path, write) -> Path:
+    """Write an HDF5 file whole or not at all. The file is made in memory and
+    written to disk by plain file I/O under a temporary name, then renamed: a
+    disk that fills up is one OSError (the HDF5 library, failing a write of
+    its own, could crash the process) and leaves neither a half file nor the
+    temporary one."""
+    import io
+
     path = Path(path)
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    buffer = io.BytesIO()
+    with h5py.File(buffer, "w") as h5:
+        write(h5)
     try:
-        with h5py.File(tmp, "w") as h5:
-            write(h5)
+        with open(tmp, "wb") as handle:
+            handle.write(buffer.getbuffer())
+            handle.flush()
+            os.fsync(handle.fileno())
         os.replace(tmp, path)
     finally:
         if tmp.exists():

@@ -185,7 +185,7 @@ class AFileWriter(WriterPlugin):
             labels = None
             if records and len(lines) > len(HEADER_KEYS):
                 labels = lines[len(HEADER_KEYS)].rstrip("\n").split("\t")
-                labels = labels[len(standard_columns(int(run.dim))):]
+                labels = labels[len(standard_columns(int(run.dim))) :]
             self._open[id(run)] = [handle, int(run.dim), labels]
             return
         handle = open(path, "w", encoding="utf-8", newline="\n")
@@ -202,8 +202,7 @@ class AFileWriter(WriterPlugin):
         if entry[2] is None:
             self._write_labels(entry, record)
         handle, dim, extra_labels = entry
-        handle.write("\t".join(record_row(dim, record, extra_labels)) + "\n")
-        handle.flush()  # a crash later in the run must not lose this row
+        whole_rows(handle, "\t".join(record_row(dim, record, extra_labels)) + "\n", record)
 
     @hookimpl
     def oval_run_end(self, run, summary: dict) -> None:
@@ -213,6 +212,33 @@ class AFileWriter(WriterPlugin):
         if entry[2] is None:  # no record came: still leave a complete table head
             self._write_labels(entry, None)
         entry[0].close()
+
+
+def whole_rows(handle, text: str, record: dict) -> None:
+    """Write ``text`` (whole rows) and flush it, or, when the disk is full or
+    the file cannot grow, cut the file back to the rows before and stop the
+    run: a file never ends in half a row its reader cannot read."""
+    import os
+
+    from oval_core.api import SimulationError
+
+    fd = handle.fileno()
+    size = os.lseek(fd, 0, os.SEEK_END)
+    data = memoryview(text.encode("utf-8"))
+    try:
+        handle.flush()  # what the text layer holds goes first (the head, the labels)
+        size = os.lseek(fd, 0, os.SEEK_END)
+        while data:  # straight to the file: nothing is left in a buffer to
+            data = data[os.write(fd, data) :]  # come out half later
+    except OSError as exc:
+        try:
+            os.ftruncate(fd, size)
+        except OSError:
+            pass
+        raise SimulationError(
+            f"{handle.name}: {exc.strerror or exc}; the file keeps every whole record "
+            f"before time {record.get('timer', 0.0):.6g}"
+        ) from None
 
 
 def keep_lines(path: Path, count: int) -> list[str]:

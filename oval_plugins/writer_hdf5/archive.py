@@ -208,6 +208,19 @@ class _Archive:
         self.file.close()
 
 
+#: archives whose writes failed (kept alive until the process ends)
+_UNWRITABLE: list = []
+
+
+def _exit_before_hdf5_teardown() -> None:
+    import os
+    import sys
+
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(3)
+
+
 class HDF5Writer(WriterPlugin):
     """Writes the run archive ``<name>.h5`` (see the module docstring)."""
 
@@ -218,22 +231,53 @@ class HDF5Writer(WriterPlugin):
 
     @hookimpl
     def oval_run_start(self, run) -> None:
-        self._open[id(run)] = _Archive(run)
+        try:
+            self._open[id(run)] = _Archive(run)
+        except (OSError, RuntimeError) as exc:
+            self._failed(run, exc)
+
+    def _failed(self, run, exc) -> None:
+        """A write the HDF5 library could not make (a full disk, a quota):
+        stop using the archive and stop the run with one line. The library
+        is not asked to write again, which could crash the process."""
+        import atexit
+
+        from oval_core.api import SimulationError
+
+        archive = self._open.pop(id(run), None)
+        # HDF5 retries the failed flush when the file object is freed, which
+        # crashes the interpreter as it shuts down: keep the object, and end
+        # the process, once its output is out, before that (with the exit
+        # status of a stopped run)
+        _UNWRITABLE.append(archive)
+        if len(_UNWRITABLE) == 1:
+            atexit.register(_exit_before_hdf5_teardown)
+        reason = str(exc).split("(")[-1].split(",")[0] if "error message" not in str(exc) else (
+            str(exc).split("error message = ")[-1].split(",")[0].strip("'"))  # fmt: skip
+        raise SimulationError(f"{archive_path(run)}: the archive could not be written "
+                              f"({reason}) and may be unreadable; the A- and B-files keep every "
+                              "whole record") from None  # fmt: skip
 
     @hookimpl
     def oval_output(self, run, record: dict) -> None:
         archive = self._open.get(id(run))
         if archive is None:
             raise RuntimeError("writer.hdf5: oval_output called before oval_run_start")
-        archive.append(record)
-        if archive.every and int(record["iout"]) % archive.every == 0:
-            archive.add_snapshot(run, "every", int(record.get("istep", 0)))
+        try:
+            archive.append(record)
+            if archive.every and int(record["iout"]) % archive.every == 0:
+                archive.add_snapshot(run, "every", int(record.get("istep", 0)))
+        except (OSError, RuntimeError) as exc:
+            self._failed(run, exc)
 
     @hookimpl
     def oval_segment_start(self, run, segment, index: int) -> None:
         archive = self._open.get(id(run))
         if archive is not None and (getattr(segment, "imicro", 0) or getattr(segment, "iplot", 0)):
-            archive.add_snapshot(run, "segment_start", index)
+            try:
+                archive.add_snapshot(run, "segment_start", index)
+            except (OSError, RuntimeError) as exc:
+                self._failed(run, exc)
 
     @hookimpl
     def oval_run_end(self, run, summary: dict) -> None:
