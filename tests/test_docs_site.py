@@ -3,6 +3,7 @@ made from the docstrings, and fails on a broken link or anchor."""
 
 from __future__ import annotations
 
+import os
 import re
 import shutil
 import subprocess
@@ -19,7 +20,7 @@ pytest.importorskip("material", reason="the docs site needs oval[docs]")
 def build(config, site):
     return subprocess.run([sys.executable, "-m", "mkdocs", "build", "--strict", "-f", str(config),
                            "-d", str(site)], capture_output=True, text=True,
-                          env={"NO_MKDOCS_2_WARNING": "1", "PATH": "/usr/bin:/bin"})  # fmt: skip
+                          env={**os.environ, "NO_MKDOCS_2_WARNING": "1"})  # fmt: skip
 
 
 @pytest.fixture(scope="module")

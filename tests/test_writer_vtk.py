@@ -133,3 +133,48 @@ def test_body_axes_follow_the_angle_in_2d_and_the_quaternion_in_3d():
     assert np.allclose(a1[0], [0, 1, 0]) and np.allclose(a2[0], [-1, 0, 0])
     assert np.allclose(a3[0], [0, 0, 1])
     assert np.allclose(a2[1], [0, 0, 1]) and np.allclose(a3[1], [0, -1, 0])
+
+
+PVPYTHON_SCRIPT = """
+import sys
+from paraview.simple import *
+reader = PVDReader(FileName=sys.argv[1])
+times = reader.TimestepValues
+reader.UpdatePipeline(times[-1])
+info = reader.GetDataInformation()
+print("COUNTS", len(times), info.GetNumberOfPoints(), info.GetNumberOfCells())
+view = CreateView("RenderView")
+glyph = Glyph(Input=reader, GlyphType="Sphere")
+glyph.ScaleArray = ["POINTS", "radius"]
+glyph.ScaleFactor = 2.0
+glyph.GlyphMode = "All Points"
+ColorBy(Show(glyph, view), ("POINTS", "coordination"))
+view.ViewTime = times[-1]
+ResetCamera(view)
+SaveScreenshot(sys.argv[2], view, ImageResolution=[400, 400])
+"""
+
+
+def test_paraview_opens_the_series_and_draws_it(tmp_path):
+    """Where ParaView is installed (Debian's paraview, with xvfb): pvpython reads the
+    .pvd, finds every point and cell of the last output and renders the particles."""
+    import shutil
+    import subprocess
+
+    if not (shutil.which("pvpython") and shutil.which("xvfb-run")):
+        pytest.skip("pvpython or xvfb-run not installed (apt-get install paraview xvfb)")
+    run, states = run_scene(tmp_path)
+    script = tmp_path / "draw.py"
+    script.write_text(PVPYTHON_SCRIPT)
+    png = tmp_path / "particles.png"
+    done = subprocess.run(["xvfb-run", "-a", "-s", "-screen 0 1024x768x24", "pvpython",
+                           str(script), str(tmp_path / "Vt.pvd"), str(png)],
+                          capture_output=True, text=True, timeout=300)  # fmt: skip
+    line = next((t for t in done.stdout.splitlines() if t.startswith("COUNTS")), None)
+    assert line is not None, done.stdout[-2000:] + done.stderr[-2000:]
+    table = states[-1]["table"]
+    images = int(np.any(table["shift"] != 0, axis=1).sum())
+    m = len(table["i"])
+    assert line.split()[1:] == [str(len(states)), str(run.n + images + 4), str(run.n + m + 1)]
+    data = png.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 5_000
