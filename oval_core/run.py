@@ -167,6 +167,7 @@ class Run:
             self._evaluate()
             self.damping_overlap = float(self.acc[A_OVERLAP])
             self._damping_coefficients(self.damping_overlap)
+        self._warn_inactive()
         self._summarise_start()
         if self.params.rmsvel > 0.0 and scene.restart is None:
             self._assign_random_velocities()
@@ -319,6 +320,45 @@ class Run:
                 number = isinstance(value, (int, float)) and not isinstance(value, bool)
                 if not number or not math.isfinite(value) or not check(value):
                     raise InputError(f"expected {allowed}, got {value!r}", file=file, field=field)
+
+    def _warn_inactive(self) -> None:
+        """Say so when the scene sets what oval reads but does not act on
+        (an iout(2) = 1 makes no layer files), and when the start packs a
+        pair far deeper into each other than a packing does."""
+        p, warn = self.params, self.warnings.append
+        periodic = self.boundary.name == "periodic"
+        unused = [
+            (p.iout2, "iout(2) = 1 asks for files of the deformation in layers"),
+            (p.iout3, "iout(3) = 1 asks for files of the stresses in layers"),
+            (p.idef, f"idef = {p.idef} asks for another reference configuration"),
+            (p.ivers in (3, 4), f"ivers = {p.ivers} adds lines of extra values"),
+            (p.ncownt and periodic, f"ncownt = {p.ncownt} paces non-periodic boundaries"),
+        ]
+        for index, segment in enumerate(self.scene.segments, start=1):
+            where = f"segment {index}" + (f" (line {segment.line})" if segment.line else "")
+            unused += [
+                (segment.ibodyf and self.body is None, f"{where}: ibodyf = {segment.ibodyf}"),
+                (segment.defdot and periodic, f"{where}: defdot = {segment.defdot:g}"),
+                (segment.ipts2 and periodic, f"{where}: ipts2 = {segment.ipts2}"),
+            ]
+        for active, text in unused:
+            if active:
+                warn(f"Warning: {text}, which oval reads but does not act on; it is ignored.")
+        if self.scene.restart is None and np.array_equal(self.bound_r, self.radius):
+            i, j = self.contact_pairs()
+            touching = self.contacts()
+            if touching.size:
+                a, b = i[touching], j[touching]
+                shift = self.nb_k[touching].astype(np.float64) @ self.cell_matrix().T
+                gap = self.pos[b] + shift - self.pos[a]
+                distance = np.sqrt(np.sum(gap[:, : self.dim] ** 2, axis=1))
+                depth = (self.radius[a] + self.radius[b] - distance) / np.minimum(
+                    self.radius[a], self.radius[b])  # fmt: skip
+                k = int(np.argmax(depth))
+                if depth[k] > 0.1:
+                    warn(f"Warning: particles {a[k] + 1} and {b[k] + 1} start {depth[k]:.0%} of "
+                         "the smaller radius into each other (a packing's overlaps are below "
+                         "1 %); the energy they store will show in the first steps")  # fmt: skip
 
     def _check_coincident(self) -> None:
         """Two particles at one centre have no contact normal: refuse them (a

@@ -248,3 +248,28 @@ def test_a_full_disk_under_an_hdf5_archive_is_one_line_not_a_crash(tmp_path, pai
     assert result.returncode == 3, result.stderr
     assert result.stderr.strip().count("\n") == 0, result.stderr
     assert "Run.h5: the archive could not be written" in result.stderr
+
+
+def test_fields_oval_reads_but_does_not_act_on_are_named(tmp_path, pair):
+    """iout(2) = 1 made no layer files and said nothing (item 8)."""
+    runfile, startfile = pair
+    edit_run(runfile, {"iout2": 1, "idef": 1}, ipts2=3)
+    result = run(runfile, startfile, tmp_path / "out")
+    assert result.exit_code == 0, result.output
+    assert "iout(2) = 1 asks for files of the deformation in layers" in result.output
+    assert "idef = 1" in result.output and "segment 2 (line 36): ipts2 = 3" in result.output
+    assert result.output.count("does not act on") == 3
+    edit_run(runfile, {"iout2": 0, "idef": 0}, ipts2=0)
+    assert "does not act on" not in run(runfile, startfile, tmp_path / "clean").output
+
+
+def test_a_start_with_a_deep_overlap_is_warned_of(tmp_path, pair):
+    """One pair 30 % into each other ran to exit 0 without a word (item 8)."""
+    runfile, startfile = pair
+    lines = startfile.read_text().splitlines()
+    first = read_dfile(startfile)
+    x, y = first.positions[1, :2]
+    lines[4] = f"  5.0E-01  {x:.17E}  {y - 0.15:.17E}"  # particle 2, line 5
+    startfile.write_text("\n".join(lines) + "\n")
+    result = run(runfile, startfile, tmp_path / "out")
+    assert "start 30% of the smaller radius into each other" in result.output, result.output
