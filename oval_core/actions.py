@@ -91,6 +91,7 @@ def run(
     collector = _Collector()
     simulation.registry.manager.register(collector, name="api.records")
     summary = simulation.run()
+    archive = folder / f"{scene.name}.h5"  # writer.hdf5's: its snapshots before the G-files'
     return Result(
         name=scene.name,
         out=folder,
@@ -98,6 +99,7 @@ def run(
         summary=dict(summary),
         final_assembly=simulation.current_assembly(),
         dim=simulation.dim,
+        archive=archive if "hdf5" in plugins.get("writers", ()) and archive.is_file() else None,
         _final_from=lambda: Snapshot(snapshot(simulation), "end of run"),
     )
 

@@ -6,6 +6,7 @@ from __future__ import annotations
 import subprocess
 import sys
 
+import h5py
 import numpy as np
 import pytest
 from click.testing import CliRunner
@@ -137,6 +138,7 @@ def test_read_a_folder_gives_the_b_file_numbers_back(api_run):
 def test_read_an_archive_gives_every_key_back_exactly(short_biaxial, tmp_path):
     scene = oval.Scene.from_legacy(short_biaxial, DISKS).use("writer.hdf5")
     result = oval.run(scene, out=tmp_path, progress=False)
+    assert result.archive == tmp_path / "Biax.h5" and result.n_snapshots == 2
     for back in (oval.read(tmp_path / "Biax.h5"), oval.read(tmp_path)):
         assert back.archive is not None
         for key, values in result.records.items():
@@ -145,7 +147,9 @@ def test_read_an_archive_gives_every_key_back_exactly(short_biaxial, tmp_path):
         assert back.records["extra"].keys() == result.records["extra"].keys()
         assert back.summary["steps"] == result.summary["steps"]
         assert back.n_snapshots == 2
-        assert np.array_equal(back.snapshot(1).contacts["fn"], result.snapshot(1).contacts["fn"])
+        with h5py.File(result.gfiles[1], "r") as gfile:  # the same state, in its G-file
+            assert np.array_equal(back.snapshot(1).contacts["fn"],
+                                  oval.read_snapshot(gfile)["contacts"]["fn"])  # fmt: skip
 
 
 def test_read_refuses_what_is_no_run(tmp_path):
