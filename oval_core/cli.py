@@ -97,7 +97,12 @@ def run_command(runfile, startfile, out_dir, with_plugins, overwrite, resume, ch
         scene = load_scene(runfile, startfile)
         apply_with(scene, with_plugins)
         guard_out_dir(scene, Path(out_dir), overwrite)
-    run = Run(scene, out_dir=out_dir)
+    try:
+        run = Run(scene, out_dir=out_dir)
+    except PluginError as exc:  # name the scene file that chose the plugin
+        if scene.runfile and str(scene.runfile) not in str(exc):
+            raise PluginError(f"{scene.runfile}: {exc}") from None
+        raise
     run.checkpoint_every = every
     try:
         summary = run.run()

@@ -273,3 +273,15 @@ def test_a_start_with_a_deep_overlap_is_warned_of(tmp_path, pair):
     startfile.write_text("\n".join(lines) + "\n")
     result = run(runfile, startfile, tmp_path / "out")
     assert "start 30% of the smaller radius into each other" in result.output, result.output
+
+
+@pytest.mark.parametrize("old, new, words", [
+    ('contact = "linear"', 'contact = "."', ("scene.toml", "unknown plugin 'contact..'")),
+    ('name = "Run"', 'name = "../../elsewhere/Run"', ("scene.toml", "field 'name'", "plain file")),
+])  # fmt: skip
+def test_toml_scene_names_are_checked_naming_the_file(tmp_path, toml_scene, old, new, words):
+    """contact = "." named no file; a name with / wrote outside --out (item 13)."""
+    toml_scene.write_text(toml_scene.read_text().replace(old, new, 1))
+    result = CliRunner().invoke(main, ["run", str(toml_scene), "--out", str(tmp_path / "out")])
+    refused(result, *words)
+    assert not (tmp_path.parent / "elsewhere").exists()
