@@ -41,6 +41,7 @@ import ast
 import importlib.util
 import json
 import os
+import resource
 import shutil
 import subprocess
 import sys
@@ -134,7 +135,7 @@ MUTANTS: tuple[Mutant, ...] = (
         "    advised_factor = 0.5\n",
         (
             "oval_plugins/contact_linear/tests/test_linear.py::test_advised_step_is_ovals",
-            "tests/test_runfile.py",
+            "tests/test_table5.py::test_sphere_sample_reports_oval_screen_figures",
         ),
         "the advised time step 0.5 sqrt(m/kn) instead of OVAL's 0.4",
     ),
@@ -157,7 +158,7 @@ MUTANTS: tuple[Mutant, ...] = (
         "    fn_elastic = (4.0 / 3.0) * estar * rcurv * overlap",
         (
             "oval_plugins/contact_hertz_mindlin/tests/test_hertz_mindlin.py::test_conformance",
-            "oval_plugins/contact_hertz_mindlin/tests",
+            "oval_plugins/contact_hertz_mindlin/tests/test_hertz_mindlin.py::test_static_overlap_gives_the_hertz_force_energy_and_stress",
         ),
         "Hertz's force grows as the overlap, not its 3/2 power",
     ),
@@ -166,7 +167,10 @@ MUTANTS: tuple[Mutant, ...] = (
         HERTZ,
         "    k0 = 8.0 * gstar * radius",
         "    k0 = 4.0 * gstar * radius",
-        ("oval_plugins/contact_hertz_mindlin/tests",),
+        (
+            "oval_plugins/contact_hertz_mindlin/tests/test_hertz_mindlin.py::test_mindlin_stiffness_at_small_tangential_displacement",
+            "oval_plugins/contact_hertz_mindlin/tests/test_hertz_mindlin.py::test_tangential_loading_unloading_follows_mindlin_deresiewicz",
+        ),
         "Mindlin's tangential stiffness 4 G* a instead of 8 G* a",
     ),
     Mutant(
@@ -178,7 +182,7 @@ MUTANTS: tuple[Mutant, ...] = (
         "    vy = vel[j, 1] - vel[i, 1] + wj2 * ajx - wi2 * aix\n",
         (
             f"{PHYS}::test_frozen_lattice_in_simple_shear_loads_every_contact_by_the_mean_field",
-            "oval_plugins/boundary_periodic/tests",
+            "tests/test_control.py::test_energy_balance_closes_on_a_frictional_biaxial_test",
         ),
         "2D contacts do not see the mean-field velocity L.b across their branch",
     ),
@@ -189,7 +193,7 @@ MUTANTS: tuple[Mutant, ...] = (
         "            stress[a, b] *= -inv_volume\n",
         (
             "tests/test_periodic.py::test_stress_of_the_lattice_matches_the_formula",
-            "tests/test_control.py",
+            "tests/test_periodic.py::test_sphere_cell_contacts_across_every_face",
         ),
         "stress positive in compression",
     ),
@@ -199,8 +203,8 @@ MUTANTS: tuple[Mutant, ...] = (
         "    acc[A_WORK] += 0.5 * volume * work * dt\n",
         "    acc[A_WORK] += 0.25 * volume * work * dt\n",
         (
-            "tests/test_control.py",
-            "tests/test_kernel_stages.py",
+            "tests/test_control.py::test_energy_balance_closes_on_a_frictional_biaxial_test",
+            "oval_plugins/contact_hertz_mindlin/tests/test_hertz_mindlin.py::test_frictional_disk_assembly_balances_its_energy",
         ),
         "the boundary work integral loses half of its first half-step",
     ),
@@ -212,7 +216,7 @@ MUTANTS: tuple[Mutant, ...] = (
         "    bx = dx\n    by = dy\n",
         (
             "oval_plugins/boundary_periodic/tests",
-            "tests/test_periodic.py",
+            "tests/test_periodic.py::test_four_particle_cell_has_two_contacts_per_pair",
         ),
         "periodic images without their shift H.k",
     ),
@@ -222,9 +226,8 @@ MUTANTS: tuple[Mutant, ...] = (
         "inertia[:, 2] = 0.5 * radius**2",
         "inertia[:, 2] = radius**2",
         (
-            "oval_plugins/shape_circle/tests",
+            "oval_plugins/shape_circle/tests/test_circle.py::test_mass_properties_in_closed_form",
             f"{PHYS}::test_oblique_sliding_impact_against_its_closed_form",
-            "tests/stability",
         ),
         "a disk's moment of inertia m r^2 (a ring's), not m r^2 / 2",
     ),
@@ -233,7 +236,10 @@ MUTANTS: tuple[Mutant, ...] = (
         "oval_plugins/shape_oval/__init__.py",
         "        r_end = a - d * s\n",
         "        r_end = a - d * c\n",
-        ("oval_plugins/shape_oval/tests",),
+        (
+            "oval_plugins/shape_oval/tests/test_oval_geometry.py::test_arcs_meet_with_a_common_tangent_at_the_splice",
+            "oval_plugins/shape_oval/tests/test_oval_geometry.py::test_area_and_polar_moment_against_numerical_integration",
+        ),
         "the end arcs' radius with cos beta instead of sin beta",
     ),
     Mutant(
@@ -241,7 +247,10 @@ MUTANTS: tuple[Mutant, ...] = (
         "oval_plugins/shape_oval/__init__.py",
         "orient[:, 0] = np.radians(np.asarray(assembly.orientations, dtype=np.float64)[:, 0])",
         "orient[:, 0] = np.asarray(assembly.orientations, dtype=np.float64)[:, 0]",
-        ("oval_plugins/shape_oval/tests",),
+        (
+            "oval_plugins/shape_oval/tests/test_oval_geometry.py::test_build_gives_mass_properties_sizes_and_radians",
+            "oval_plugins/shape_oval/tests/test_oval_geometry.py::test_dfile_rows_and_fb_columns",
+        ),
         "the D-file's oval angles read as radians",
     ),
     Mutant(
@@ -261,7 +270,10 @@ MUTANTS: tuple[Mutant, ...] = (
         "oval_plugins/writer_bfile/bfile.py",
         '        ("defout22", "1pe14.6"),\n        ("defout12", "1pe14.6"),\n',
         '        ("defout12", "1pe14.6"),\n        ("defout22", "1pe14.6"),\n',
-        ("tests/test_legacy_layouts.py", "oval_plugins/writer_bfile/tests"),
+        (
+            "tests/test_legacy_layouts.py::test_bfile_2d_columns_hold_what_the_manual_says",
+            "oval_plugins/writer_bfile/tests/test_writer_bfile.py::test_record_matches_manual_example",
+        ),
         "the B-file's 2D strains 22 and 12 in each other's columns",
     ),
     Mutant(
@@ -269,7 +281,10 @@ MUTANTS: tuple[Mutant, ...] = (
         "oval_core/analysis/graph.py",
         "        out[self.rows, 2] = self.f1 + 1\n        out[self.rows, 3] = self.f2 + 1\n",
         "        out[self.rows, 2] = self.f2 + 1\n        out[self.rows, 3] = self.f1 + 1\n",
-        ("tests/test_legacy_layouts.py", "oval_plugins/writer_ffiles/tests"),
+        (
+            "tests/test_legacy_layouts.py::test_fc_face_f1_lies_on_the_left_of_v1_to_v2",
+            "oval_plugins/writer_ffiles/tests",
+        ),
         "the Fc-file's F1 (face on the left of V1->V2) and F2 swapped",
     ),
     Mutant(
@@ -288,7 +303,10 @@ MUTANTS: tuple[Mutant, ...] = (
         PLOTDATA,
         "    return -np.sum(contacts.ft * contacts.tangent, axis=1)\n",
         "    return np.sum(contacts.ft * contacts.tangent, axis=1)\n",
-        ("tests/test_plot_values.py", "oval_plugins/plot_types/tests"),
+        (
+            "tests/test_plot_values.py::test_tangential_force_values_follow_fig14_from_the_raw_arrays",
+            "oval_plugins/plot_types/tests/test_plot_types.py::test_tangential_forces_are_coloured_by_sign",
+        ),
         "the plots' tangential force with the sign opposite to Fig. 14",
     ),
     Mutant(
@@ -445,13 +463,13 @@ class Harness:
         if not Path(out).resolve().is_relative_to(self.tree.resolve()):
             raise SystemExit(f"the copy imports oval_core from {out}, not from {self.tree}")
 
-    def pytest(self, tests) -> tuple[int, str, list[str]]:
+    def pytest(self, tests, timeout: float | None = None) -> tuple[int, str, list[str]]:
         first = [] if self.every else ["-x"]  # -x: the first failure kills the mutant
         command = [sys.executable, "-m", "pytest", "-q", *first, "-p", "no:cacheprovider",
                    "--no-header", "-rf", *tests]  # fmt: skip
         try:
             done = subprocess.run(command, cwd=self.tree, env=self.env, capture_output=True,
-                                  text=True, timeout=self.timeout)  # fmt: skip
+                                  text=True, timeout=timeout or self.timeout)  # fmt: skip
         except subprocess.TimeoutExpired:
             return -1, "timeout", []
         failed = [line.split()[1] for line in done.stdout.splitlines()
@@ -538,7 +556,7 @@ def main(argv=None) -> int:
     try:
         harness.check_import()
         tests = sorted({t for m in chosen for t in m.tests})
-        rc, log, failed = harness.pytest(tests)
+        rc, log, failed = harness.pytest(tests, timeout=4 * args.timeout)
         print(f"baseline: {len(tests)} test selections, {time.perf_counter() - started:.0f} s, "
               f"{'pass' if rc == 0 else 'FAIL'}", flush=True)  # fmt: skip
         if rc != 0:
@@ -558,12 +576,16 @@ def main(argv=None) -> int:
             shutil.rmtree(folder, ignore_errors=True)
     killed = sum(o.status == "killed" for o in outcomes)
     total = time.perf_counter() - started
+    # CPU time of the test processes: about the wall time on an idle machine
+    used = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (used.ru_utime + used.ru_stime) / 60
     print(f"score: {killed}/{len(outcomes)} killed ({100.0 * killed / len(outcomes):.0f} %), "
-          f"{total / 60:.1f} min")  # fmt: skip
+          f"{total / 60:.1f} min wall, {cpu:.1f} min CPU")  # fmt: skip
     if args.json:
         args.json.write_text(json.dumps({
             "revision": "worktree" if args.worktree else args.revision,
             "killed": killed, "total": len(outcomes), "minutes": round(total / 60, 1),
+            "cpu_minutes": round(cpu, 1),
             "outcomes": [o.__dict__ for o in outcomes]}, indent=1))  # fmt: skip
     return 0 if killed == len(outcomes) else 1
 
