@@ -626,7 +626,7 @@ class Run:
         self.walls = Walls(
             plane=np.zeros((nwall, 6)), hist=np.zeros((self.n * nwall, width)),
             flag=np.zeros(self.n * nwall, dtype=np.int8), force=np.zeros((nwall, 3)),
-            wparams=wparams,
+            wparams=wparams, work_stress=np.zeros((3, 3)),
         )  # fmt: skip
 
     def _assign_random_velocities(self) -> None:
@@ -950,7 +950,10 @@ class Run:
         self.hist[: self.n_candidates][opened] = 0.0
         pending = acc[A_PENDING : A_PENDING + 9].reshape(3, 3)
         self.snapshot_acc = acc
-        self.snapshot_work = float(self.acc[A_WORK] + 0.5 * np.sum(self.stress * pending))
+        # with walls the boundary work is the power of the moments' stress (see
+        # wall_contacts in the kernel), the stress reported the walls' own
+        stress = self.walls.work_stress if self.walls.plane.shape[0] else self.stress
+        self.snapshot_work = float(self.acc[A_WORK] + 0.5 * np.sum(stress * pending))
         # the kinetic energy at the same instant: the half-step velocities
         # brought forward by half a step with the forces just evaluated
         vel = self.vel + self.force * (0.5 * self.dt / self.mass[:, None])

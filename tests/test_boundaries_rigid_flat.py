@@ -115,9 +115,15 @@ def test_a_held_wall_stress_is_the_wall_force_over_the_wall_area():
     area = run.cell_matrix()[0, 0]
     held = run.stress[1, 1]
     assert held < 0.0
+    # the servo brought the walls to its target (the start's stress plus the
+    # rate's ramp, then held) ...
+    assert held == pytest.approx(run.target[1], rel=1e-4)
+    # ... and each wall, not only their mean, carries it: force = stress × area
     floor, ceiling = run.walls.force
     assert floor[1] / area == pytest.approx(-held, rel=1e-6)
     assert -ceiling[1] / area == pytest.approx(-held, rel=1e-6)
+    # in equilibrium the box's average stress from the contact moments agrees
+    assert run.walls.work_stress[1, 1] == pytest.approx(held, rel=1e-6)
 
 
 def test_gravity_in_a_fully_periodic_cell_is_refused():
@@ -289,7 +295,7 @@ def test_walls_survive_oval_convert_to_a_toml_scene(tmp_path):
     assert implied_boundary(legacy) == "rigid_flat"
     write_scene_toml(legacy, tmp_path / "WallBiaxial.toml")
     back = read_scene_toml(tmp_path / "WallBiaxial.toml")
-    assert [s.iflexc for s in back.segments] == [90, 90]
+    assert [s.iflexc for s in back.segments] == [90, 90, 90]
     assert implied_boundary(back) == "rigid_flat"
     settle = read_scene_toml(samples / "scenes" / "SettleGravity.toml")
     assert implied_boundary(settle) == "rigid_flat"

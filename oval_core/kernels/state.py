@@ -49,8 +49,11 @@ Control = namedtuple("Control", "mask rate target cparams")
 #: column: energy dissipated by sliding), ``flag`` (n·w,) int8 0 open, 1
 #: sticking, 2 sliding, ``force`` (w, 3) the force each wall exerts on the
 #: particles (last step), ``wparams`` the contact model's parameters with
-#: the wall friction ``frictw``; w = 0 (empty arrays) without walls
-Walls = namedtuple("Walls", "plane hist flag force wparams")
+#: the wall friction ``frictw``, ``work_stress`` (3, 3) the average stress
+#: from the moments of every contact force (whose power is the boundary work;
+#: the cell's ``stress`` holds the walls' own normal stresses in the walled
+#: directions); w = 0 (empty arrays) without walls
+Walls = namedtuple("Walls", "plane hist flag force wparams work_stress")
 
 #: everything one call of the kernel needs; ``mparams``, ``bparams`` and
 #: ``fparams`` are the contact, boundary and body-force plugins' parameters;

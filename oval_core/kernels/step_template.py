@@ -303,6 +303,33 @@ def add_stiffness(stiff, nx, ny, nz, bx, by, bz, kn, kt):
             stiff[a, b] += (kn * na2 + kt * (1.0 - na2)) * (b_c[b] * b_c[b])
 
 
+@njit(cache=True, fastmath=FAST)
+def wall_normal_stress(stress, work_stress, plane, wforce):
+    """The stress the walls report and the servo holds (manual §7.3): keep
+    the average stress from the moments of all contact forces in
+    ``work_stress`` (its power is the boundary work), and in ``stress`` make
+    each walled direction's normal component the mean of its two walls'
+    normal forces over their area, −(f_lo·n_lo + f_hi·n_hi) / 2A (as sums
+    before the division by V = A·width). Walls come in pairs, the face
+    through the origin first."""
+    for a in range(3):
+        for b in range(3):
+            work_stress[a, b] = stress[a, b]
+    for k in range(0, plane.shape[0], 2):
+        nx, ny, nz = plane[k, 3], plane[k, 4], plane[k, 5]
+        # the direction: the largest component of the normal (exact for
+        # F upper triangular: the normal of the x2 face is e2, of the x3 face e3)
+        d = 0
+        if abs(ny) > abs(nx) and abs(ny) >= abs(nz):
+            d = 1
+        elif abs(nz) > abs(nx) and abs(nz) > abs(ny):
+            d = 2
+        width = plane[k + 1, 0] * nx + plane[k + 1, 1] * ny + plane[k + 1, 2] * nz
+        push = (wforce[k, 0] * nx + wforce[k, 1] * ny + wforce[k, 2] * nz
+                - (wforce[k + 1, 0] * nx + wforce[k + 1, 1] * ny + wforce[k + 1, 2] * nz))
+        stress[d, d] = -0.5 * push * width
+
+
 #: a wall has infinite mass: the contact model's reduced mass of the pair
 #: (for contact damping) is the particle's, to 1e-15
 WALL_MASS = 1e15
@@ -406,6 +433,7 @@ def wall_contacts(p, walls, cell, bparams, fpar, acc, L, need_stiff, move):
     acc[A_POT] += pot
     acc[A_SLIDE] += slide
     acc[A_VISCC] += viscc
+    wall_normal_stress(stress, walls.work_stress, plane, wforce)
     if not move:
         hist[:, :] = saved_hist
         flag[:] = saved_flag
@@ -430,11 +458,20 @@ def cell_volume(F, H0):
 
 
 @njit(cache=True, fastmath=FAST)
-def finish_stress(stress, stiff, F, H0, acc, need_stiff, integrate):
+def finish_stress(stress, stiff, F, H0, acc, need_stiff, integrate, work_stress):
     """Divide the summed stress (and stiffness) by the volume; complete the
-    boundary work of the last deformation with the stress after it."""
+    boundary work of the last deformation with the stress after it.
+
+    ``work_stress`` is the stress whose power V σ:L is the boundary work:
+    ``stress`` itself, or with rigid walls the average stress from the
+    moments of every contact force (``stress`` then holds the walls' own
+    normal stresses in the walled directions, see :func:`wall_contacts`)."""
     volume = cell_volume(F, H0)
     inv_volume = 1.0 / volume
+    if HAS_WALLS:
+        for a in range(3):
+            for b in range(3):
+                work_stress[a, b] *= inv_volume
     for a in range(3):
         for b in range(3):
             stress[a, b] *= inv_volume
@@ -445,7 +482,7 @@ def finish_stress(stress, stiff, F, H0, acc, need_stiff, integrate):
         pending = 0.0
         for a in range(3):
             for b in range(3):
-                pending += stress[a, b] * acc[A_PENDING + 3 * a + b]
+                pending += work_stress[a, b] * acc[A_PENDING + 3 * a + b]
                 acc[A_PENDING + 3 * a + b] = 0.0
         acc[A_WORK] += 0.5 * pending
     return volume
@@ -473,7 +510,7 @@ def balance(force, torque, acc, rmean, fsum):
 
 
 @njit(cache=True, fastmath=FAST)
-def deform_cell(cell, ctl, acc, dt, volume):
+def deform_cell(cell, ctl, acc, dt, volume, work_stress):
     """Stage 4, control: the control plugin sets Ḟ (manual §8.2.1–2); the
     work of the boundary stresses (eq. 13), V σ:L dt, by the trapezoid
     rule: half with the stress before this deformation, half with the
@@ -487,7 +524,7 @@ def deform_cell(cell, ctl, acc, dt, volume):
     work = 0.0
     for a in range(3):
         for b in range(3):
-            work += cell.stress[a, b] * L[a, b]
+            work += work_stress[a, b] * L[a, b]
             acc[A_PENDING + 3 * a + b] = volume * L[a, b] * dt
     acc[A_WORK] += 0.5 * volume * work * dt
     F_next = cell.F + cell.Fdot * dt
@@ -610,7 +647,10 @@ def step(state, deform, move, record):
     if HAS_BODY:
         body_forces(p, cell, state.fparams, dt)
         add_body_forces(p.force, p.body)
-    volume = finish_stress(cell.stress, cell.stiff, cell.F, cell.H0, acc, need_stiff, move)
+    work_stress = state.walls.work_stress if HAS_WALLS else cell.stress
+    volume = finish_stress(
+        cell.stress, cell.stiff, cell.F, cell.H0, acc, need_stiff, move, work_stress
+    )
     if ratio > fpar[F_MAXOVERLAP]:
         ipar[I_BAD] = worst
         return OVERLAP
@@ -619,7 +659,7 @@ def step(state, deform, move, record):
         return DONE
     # 4 control, 5 integration, 6 accounting
     if deform:
-        affine, F_next, L = deform_cell(cell, state.control, acc, dt, volume)
+        affine, F_next, L = deform_cell(cell, state.control, acc, dt, volume, work_stress)
     else:
         affine, F_next = np.eye(3), cell.F.copy()
     status, kin, damp_force, max_move2 = integrate(p, fpar, ipar, acc, affine, L, record)
