@@ -153,13 +153,13 @@ class Ovoid(ShapePlugin):
         bad = np.flatnonzero(~(params[:, 0] > 0))
         if bad.size:
             p = int(bad[0])
-            refuse(p, f"the half-width must be positive, got {params[p, 0]!r}", "half-width")
+            refuse(p, f"the half-width must be positive, got {float(params[p, 0])!r}", "half-width")
         lower, upper = ratio_bounds(float(beta))
         ratio = params[:, 1]
         bad = np.flatnonzero(~((ratio > lower) & (ratio < upper)))
         if bad.size:
             p = int(bad[0])
-            refuse(p, f"the axial/transverse ratio {ratio[p]!r} is outside the range "
+            refuse(p, f"the axial/transverse ratio {float(ratio[p])!r} is outside the range "
                    f"{lower:.6g} < ratio < {upper:.6g} that eq. (2) allows for beta = {beta:g}°",
                    "ratio")  # fmt: skip
         geo = meridian(params[:, 0], ratio, float(beta))
@@ -167,7 +167,7 @@ class Ovoid(ShapePlugin):
         flat = ~(np.maximum(geo["r_cap"], geo["r_torus"]) < FLAT_RADIUS * size)
         if np.any(flat):
             p = int(np.flatnonzero(flat)[0])
-            refuse(p, f"the ratio {ratio[p]!r} is so close to eq. (2)'s bound for beta = "
+            refuse(p, f"the ratio {float(ratio[p])!r} is so close to eq. (2)'s bound for beta = "
                    f"{beta:g}° that a cap or the torus is flat", "ratio")  # fmt: skip
 
     def build(self, assembly) -> ShapeData:
@@ -222,8 +222,9 @@ class Ovoid(ShapePlugin):
     def oval_output(self, run, record: dict) -> None:
         """OVAL's ``sweep`` (§11): mean Newton sweeps per torus–torus contact,
         over the contacts now touching (re-solved at this output; the step
-        kernel keeps no count). ``extra`` gets ``torus_contacts`` and
-        ``sweep_capped``, the contacts where a torus–torus start hit the cap."""
+        kernel keeps no count). ``extra`` (the A-file's extra columns) gets
+        ``sweep`` too, ``torus_contacts`` and ``sweep_capped``, the contacts
+        where a torus–torus start hit the sweep cap."""
         from oval_core.api import contact_table
 
         if run.shape is not self:
@@ -237,6 +238,7 @@ class Ovoid(ShapePlugin):
         )
         record["sweep"] = float(sweeps) / torus if torus else 0.0
         record.setdefault("extra", {})
+        record["extra"]["sweep"] = record["sweep"]
         record["extra"]["torus_contacts"] = int(torus)
         record["extra"]["sweep_capped"] = int(capped)
 

@@ -49,7 +49,17 @@ def support(body, k, directions) -> np.ndarray:
     d = np.asarray(directions, dtype=np.float64)
     across = np.hypot(d[:, 0], d[:, 1])
     along = np.abs(d[:, 2])
-    return (np.column_stack([across, along]) @ points.T).max(axis=1)
+    values = np.column_stack([across, along]) @ points.T
+    # the sampled polygon's support is piecewise linear in d, which leaves
+    # creases a pattern search can zigzag along; a parabola through the best
+    # sample and its neighbours smooths them (and is closer to the surface)
+    k = np.clip(values.argmax(axis=1), 1, points.shape[0] - 2)
+    rows = np.arange(values.shape[0])
+    left, mid, right = values[rows, k - 1], values[rows, k], values[rows, k + 1]
+    curvature = 2.0 * mid - left - right
+    safe = np.where(curvature > 0.0, curvature, 1.0)
+    peak = mid + np.where(curvature > 0.0, (right - left) ** 2 / (8.0 * safe), 0.0)
+    return np.maximum(peak, values.max(axis=1))
 
 
 def sample(rng) -> Assembly:

@@ -1,0 +1,160 @@
+"""Ovoid–ovoid contact geometry: the conformance kit (swap symmetry, rigid
+motion, periodic images, arms, mass properties, D-file round trip), thousands
+of random poses and the coaxial, side-by-side and crossed ones against the
+densely sampled meridians, the ratio-1 limit, and the sweep statistic."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from ovoid_helpers import SPEC, support
+
+from oval_core.testing import (
+    Pose,
+    assembly,
+    compare_with_reference,
+    parametrize_with_checks,
+    shape_poses,
+)
+from oval_plugins.shape_ovoid import axis_quaternion, plugin
+from oval_plugins.shape_ovoid.kernels import contact_with_sweeps, pair_contact, sweep_statistics
+
+
+@parametrize_with_checks([SPEC])
+def test_conformance(spec, check):
+    check(spec)
+
+
+def test_contact_against_dense_sampling():
+    """500 random poses (five β, ratios across eq. (2), ratio-1 bodies,
+    nearly aligned pairs) beside the kit's 200: overlap within 1e-4 of the
+    size, normal within 1e-2 rad, arms consistent, no false or missed
+    contact (the slow test below takes 10000)."""
+    poses = shape_poses(SPEC, seed=1, pairs=20, per_pair=25)
+    contacts = sum(compare_with_reference(SPEC, pose, k) for k, pose in enumerate(poses))
+    assert contacts > 200
+
+
+@pytest.mark.slow
+def test_contact_against_dense_sampling_deep_and_many():
+    """10000 poses, overlaps up to 0.8 of the thinner body's inradius."""
+    poses = shape_poses(SPEC, seed=2, pairs=400, per_pair=25, deep=0.8)
+    contacts = sum(compare_with_reference(SPEC, pose, k) for k, pose in enumerate(poses))
+    assert contacts > 5000
+
+
+def _pose(shape, beta, axis_i, axis_j, direction, depth):
+    """Two ovoids with the given world axes, j along ``direction``, overlapping
+    by ``depth`` (negative: a gap) as the sampled meridians measure it."""
+    body = assembly(plugin, shape, np.zeros((2, 2)), beta)
+    data = plugin.build(body)
+    orient = np.zeros((2, 4))
+    for k, axis in enumerate((axis_i, axis_j)):
+        a = np.asarray(axis, float) / np.linalg.norm(axis)
+        orient[k] = axis_quaternion(np.array([math.acos(np.clip(a[2], -1, 1))]),
+                                    np.array([math.atan2(a[1], a[0])]))[0]  # fmt: skip
+    u = np.asarray(direction, float) / np.linalg.norm(direction)
+    rot = [_matrix(q) for q in orient]
+    support_i = lambda d, r=rot[0]: support(body, 0, d @ r)  # noqa: E731
+    support_j = lambda d, r=rot[1]: support(body, 1, d @ r)  # noqa: E731
+    reach = float(support_i(u[None])[0] + support_j(-u[None])[0])
+    return Pose(data=data, params=np.array(data.params), orient=orient, b=(reach - depth) * u,
+                scale=0.3, support_i=support_i, support_j=support_j)  # fmt: skip
+
+
+def _matrix(q):
+    from oval_core.testing.outline import quaternion_matrix
+
+    return quaternion_matrix(q)
+
+
+CASES = {
+    # name: (axis_i, axis_j, direction)
+    "coaxial": ((0, 0, 1), (0, 0, 1), (0, 0, 1)),
+    "nearly coaxial": ((0, 0, 1), (1e-7, 0, 1), (0, 1e-8, 1)),
+    "side by side": ((0, 0, 1), (0, 0, 1), (1, 0, 0)),
+    "side by side, nearly parallel": ((0, 0, 1), (1e-9, 0, 1), (1, 1e-9, 0)),
+    "crossed": ((0, 0, 1), (1, 0, 0), (0, 1, 0)),
+    "end on side": ((1, 0, 0), (0, 0, 1), (1, 0, 0)),
+    "tilted": ((0, 0.6, 0.8), (0.8, 0, 0.6), (0.3, 0.4, 0.866)),
+}
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+@pytest.mark.parametrize(("shape", "beta"), [([[0.5, 0.65], [0.6, 0.7]], 45.0),
+                                             ([[0.5, 1.6], [0.45, 1.4]], 45.0),
+                                             ([[0.5, 0.65], [0.5, 1.6]], 45.0),
+                                             ([[0.5, 2.0], [0.4, 0.6]], 60.0)])  # fmt: skip
+def test_special_poses_against_dense_sampling(case, shape, beta):
+    """Coaxial, side-by-side, crossed and end-on poses, exact and within 1e-7
+    of the degenerate alignment, at gaps and overlaps: the kernel agrees with
+    the sampled meridians and its torus–torus iteration converges."""
+    axis_i, axis_j, direction = CASES[case]
+    for depth in (-0.01, 1e-6, 1e-3, 0.02, 0.08):
+        pose = _pose(shape, beta, axis_i, axis_j, direction, depth)
+        compare_with_reference(SPEC, pose)
+        b = pose.b
+        _result, _sweeps, _kind, capped = contact_with_sweeps(pose.params, pose.orient, 0, 1,
+                                                              b[0], b[1], b[2])  # fmt: skip
+        assert not capped
+
+
+def test_ratio_one_is_a_sphere():
+    """Ratio-1 ovoids give the sphere–sphere result exactly: overlap
+    r_i + r_j − |b|, normal b/|b|, rcurv r_i r_j/(r_i + r_j)."""
+    rng = np.random.default_rng(3)
+    for _ in range(300):
+        r = rng.uniform(0.3, 1.2, 2)
+        beta = float(rng.choice([10.0, 45.0, 80.0]))
+        body = assembly(plugin, np.column_stack([r, [1.0, 1.0]]), rng.uniform(0, 180, (2, 2)),
+                        beta)  # fmt: skip
+        data = plugin.build(body)
+        u = rng.normal(size=3)
+        u /= np.linalg.norm(u)
+        b = r.sum() * rng.uniform(0.9, 1.05) * u
+        result = pair_contact(data.params, data.orient, 0, 1, *b)
+        d = float(np.linalg.norm(b))
+        overlap = r.sum() - d
+        assert result[0] == (overlap > 0)
+        if overlap > 0:
+            assert result[1] == pytest.approx(overlap, abs=1e-14)
+            assert result[2:5] == pytest.approx(tuple(u), abs=1e-14)
+            assert result[11] == pytest.approx(r[0] * r[1] / r.sum(), rel=1e-12)
+
+
+def test_rcurv_of_two_tori_side_by_side():
+    """Two equal oblate ovoids side by side (parallel axes, equator to
+    equator): the tori touch with principal radii r_torus (meridian) and w
+    (the equator's circle), so R* = 1/√(det K) = 1/√((2/r_t)(2/w))."""
+    from oval_plugins.shape_ovoid import meridian
+
+    pose = _pose([[0.5, 0.7], [0.5, 0.7]], 45.0, (0, 0, 1), (0, 0, 1), (1, 0, 0), 1e-3)
+    result = pose.contact(plugin)
+    r_t = float(meridian(0.5, 0.7, 45.0)["r_torus"][0])
+    assert result[0]
+    assert result[1] == pytest.approx(1e-3, abs=1e-8)
+    assert result[11] == pytest.approx(1.0 / math.sqrt((2 / r_t) * (2 / 0.5)), rel=1e-9)
+
+
+def test_sweep_statistics_count_torus_contacts_and_their_sweeps():
+    """Crossed tori take a few Newton sweeps, never the cap; cap–cap
+    contacts take none."""
+    poses = [_pose([[0.5, 0.65], [0.5, 0.65]], 45.0, (0, 0, 1), (1, 0, 0), (0, 1, 0), 1e-3),
+             _pose([[0.5, 0.65], [0.5, 0.65]], 45.0, (0, 0, 1), (0, 0, 1), (0, 0, 1), 1e-3),
+             _pose([[0.5, 1.6], [0.5, 1.6]], 45.0, (0, 0.6, 0.8), (0.8, 0, 0.6),
+                   (0.3, 0.4, 0.866), 0.03)]  # fmt: skip
+    kinds = []
+    for pose in poses:
+        b = pose.b
+        result, sweeps, kind, capped = contact_with_sweeps(pose.params, pose.orient, 0, 1, *b)
+        assert result[0] and not capped
+        kinds.append((kind, sweeps))
+        touching, torus, total, hit = sweep_statistics(pose.params, pose.orient,
+                                                       np.array([0]), np.array([1]),
+                                                       b.reshape(1, 3))  # fmt: skip
+        assert (touching, torus, hit) == (1, int(kind == 3), 0)
+        assert total == (sweeps if kind == 3 else 0)
+    assert kinds[0][0] == 3 and 1 <= kinds[0][1] <= 8
+    assert kinds[1] == (1, 0)
