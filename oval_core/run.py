@@ -1032,6 +1032,7 @@ class Run:
             self.ipar[I_GOAL_STRESS] = second
             self.fpar[F_GOAL_START] = self.stress[r, s] if second == 1 else self.F[r, s]
             self.fpar[F_FINALV] = segment.finalv
+            self._check_goal_direction(segment, comp, second)
             self.segment_steps = None
         self.ipar[I_KROTAT] = segment.krotat
         self.fpar[F_E0] = (self.pnrgy0 + self.knrgy0) * self.V0
@@ -1039,6 +1040,24 @@ class Run:
         held = self.ctrl_mask.any() and self.control.needs_stiffness
         self.ipar[I_STIFF] = 1 if held else 0
         return igoal
+
+    def _check_goal_direction(self, segment, comp: int, second: int) -> None:
+        """A goal on the quantity the segment drives (a stress held by the
+        servo, a deformation given a rate) must lie the way its rate goes:
+        one behind it would never be reached."""
+        driven = (segment.icontr[comp] == "1") == (second == 1)
+        rate = segment.defrat[comp]
+        start = float(self.fpar[F_GOAL_START])
+        ahead = segment.finalv - start
+        if driven and rate != 0.0 and ahead != 0.0 and (ahead > 0.0) != (rate > 0.0):
+            what = "sigma" if second == 1 else "F"
+            name = COMPONENT_NAMES[comp]
+            raise InputError(
+                f"igoal {segment.igoal} waits for {what}_{name} to reach finalv = "
+                f"{segment.finalv:g}, but it starts at {start:.6g} and rate_{name} = {rate:g} "
+                "moves it away: the segment would never end; change the sign of the rate or "
+                "finalv", file=self.scene.runfile or None, line=segment.line, field="finalv",
+            )  # fmt: skip
 
     def _check(self, status: int) -> None:
         k = self.kernel

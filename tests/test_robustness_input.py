@@ -285,3 +285,14 @@ def test_toml_scene_names_are_checked_naming_the_file(tmp_path, toml_scene, old,
     result = CliRunner().invoke(main, ["run", str(toml_scene), "--out", str(tmp_path / "out")])
     refused(result, *words)
     assert not (tmp_path.parent / "elsewhere").exists()
+
+
+def test_a_goal_behind_its_rate_is_refused_when_its_segment_starts(tmp_path, pair):
+    """F22 shrinks at rate_22 < 0; a goal of F22 = 1.1 would never be met
+    and the run went on without limit (item 11)."""
+    runfile, startfile = pair
+    edit_run(runfile, igoal=20, finalv=1.1)
+    refused(run(runfile, startfile, tmp_path / "out"), "line 36", "field 'finalv'",
+            "rate_22 = -5e-07 moves it away")  # fmt: skip
+    edit_run(runfile, igoal=20, finalv=0.99999)  # reached after 20 time units
+    assert run(runfile, startfile, tmp_path / "ok").exit_code == 0
