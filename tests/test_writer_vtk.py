@@ -121,6 +121,35 @@ def test_without_meshio_the_run_stops_before_it_starts_naming_the_extra(tmp_path
     assert not (tmp_path / "Vt.pvd").exists()
 
 
+def test_a_3d_run_has_quaternions_three_axes_and_a_hexahedron_cell(tmp_path):
+    from oval_core.api import Assembly
+
+    side, rng = 3, np.random.default_rng(1)
+    n = side**3
+    grid = np.stack(np.meshgrid(*[np.arange(side)] * 3), axis=-1).reshape(n, 3)
+    spheres = Assembly(kshape=4, dim=3, xcell=np.diag([float(side)] * 3),
+                       shape_params=rng.uniform(0.51, 0.53, (n, 1)),
+                       positions=grid + 0.5 + rng.uniform(-0.01, 0.01, (n, 3)),
+                       orientations=np.zeros((n, 0)), source="<test>")  # fmt: skip
+    scene = tiny_scene(name="Vt", segments=1, steps=10, writers=["vtk"])
+    scene.assembly = spheres
+    scene.plugins["shape"] = "sphere"
+    scene.segments[0].defrat = (0.0, 0.0, -1e-4, 0.0, 0.0, 0.0)
+    run = Run(scene, out_dir=tmp_path)
+    capture = Capture()
+    run.registry.manager.register(capture, name="test.capture")
+    run.run()
+    state = capture.states[-1]
+    data = read_vtk(read_pvd(tmp_path / "Vt.pvd")["files"][-1])
+    m = len(state["table"]["i"])
+    assert len(data["cells"]["vertex"]) == n and len(data["cells"]["line"]) == m > 0
+    assert np.allclose(data["orientation"][:n], state["orient"])  # w, x, y, z
+    assert np.allclose(np.linalg.norm(data["axis3"][:n], axis=1), 1.0)
+    corners = data["points"][data["cells"]["hexahedron"][0]]
+    H = state["H"]
+    assert np.allclose(corners[6], H.sum(axis=1)) and np.allclose(corners[4], H[:, 2])
+
+
 def test_body_axes_follow_the_angle_in_2d_and_the_quaternion_in_3d():
     theta = np.array([[0.0], [np.pi / 2], [np.pi / 6]])
     first, second = body_axes(theta, 2)
