@@ -224,3 +224,40 @@ def test_a_run_does_not_replace_an_earlier_run_or_its_own_startfile(tmp_path, st
     assert cli("run", runfile, startfile, "--out", out, "--overwrite").returncode == 0
     below = cli("run", runfile, startfile, "--out", out / "APath.txt" / "x")
     assert below.returncode == 2 and "Traceback" not in below.stderr
+
+
+def test_checkpoint_every_reads_steps_and_wall_clock_times():
+    from oval_core.cli import checkpoint_interval
+
+    assert checkpoint_interval("500") == 500
+    assert checkpoint_interval("90s") == 90.0
+    assert checkpoint_interval("10min") == 600.0
+    assert checkpoint_interval("2h") == 7200.0
+    assert checkpoint_interval(None) is None
+    for bad in ("0", "-5", "1.5", "ten", "５", "3d"):
+        with pytest.raises(InputError, match="--checkpoint-every"):
+            checkpoint_interval(bad)
+
+
+def test_a_toml_scene_resumes_with_its_plugin_params(tmp_path, startfile):
+    """A TOML scene (its own plugin_params for the servo) resumes as it was."""
+    from oval_core.formats.toml_scene import write_scene_toml
+
+    runfile = path_file(tmp_path)
+    scene = load_scene(str(runfile), str(startfile))
+    scene.plugin_params = {"control.servo": {"gain": 0.3}}
+    write_scene_toml(scene, tmp_path / "path.toml")
+    whole = Run(load_scene(str(tmp_path / "path.toml"), None), out_dir=tmp_path / "whole")
+    whole.run()
+    out = tmp_path / "stopped"
+    first = Run(load_scene(str(tmp_path / "path.toml"), None), out_dir=out)
+    first.checkpoint_every = 1e-9  # seconds: a checkpoint after every batch
+    first.registry.manager.register(Stop(at=5, hard=True))
+    with pytest.raises(SystemExit):
+        first.run()
+    scene, folder = resume_scene(str(out))
+    assert scene.plugin_params == {"control.servo": {"gain": 0.3}}
+    again = Run(scene, out_dir=folder)
+    again.run()
+    for name in STATE:
+        assert np.array_equal(getattr(again, name), getattr(whole, name)), name
