@@ -202,8 +202,19 @@ class Run:
                 "smallest particle sets the time step and the masses of all", "radius",
             )  # fmt: skip
         dim = self.dim
-        fractional = self.pos @ np.linalg.inv(self.H0).T
-        far = np.flatnonzero(np.abs(fractional[:, :dim]).max(axis=1) > 1e3)
+        with np.errstate(all="ignore"):
+            widths = self.cell_widths()
+            fractional = self.pos @ np.linalg.inv(self.H0).T
+        sizes = np.diag(self.H0)[:dim]
+        if not (np.all(np.isfinite(widths)) and widths.min() >= 1e-6 * sizes.max()
+                and np.all(sizes > 1e-150)):  # fmt: skip
+            raise InputError(
+                f"the cell spacings ({', '.join(f'{v:.4g}' for v in sizes)}) give a cell of widths "
+                f"{', '.join(f'{w:.4g}' for w in widths)}: expected spacings of ordinary size "
+                "and offsets that leave the cell a width", file=self.scene.assembly.source or None,
+                line=2, field="xcell",
+            )  # fmt: skip
+        far = np.flatnonzero(~(np.abs(fractional[:, :dim]).max(axis=1) <= 1e3))
         if far.size:
             i = int(far[0])
             away = float(np.abs(fractional[i, :dim]).max())
@@ -211,7 +222,6 @@ class Run:
                 i, f"lies {away:.3g} cell widths from the cell; a StartFile's centres lie in the "
                 "cell or next to it", "x",
             )  # fmt: skip
-        widths = self.cell_widths()
         if self.skin >= 0.5 * float(widths.min()):
             raise InputError(
                 f"sep = {self.params.sep:g} makes the neighbour search reach {self.skin:.3g}, "

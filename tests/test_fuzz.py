@@ -13,7 +13,7 @@ A few hundred cases run by default (seeded: the same cases each time);
 import numpy as np
 import pytest
 from conftest import REPO
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from oval_core.errors import OvalError
@@ -139,6 +139,7 @@ COMMON = dict(derandomize=True, deadline=None, database=None,
 
 @settings(max_examples=300, **COMMON)
 @given(change=mutation())
+@example(change=("Dlattice", "value", 1, 1, "5e-324", "0"))  # a cell of no width (found here)
 def test_fuzzed_inputs_are_refused_or_run_never_a_traceback(tmp_path_factory, originals, change):
     _fuzz(tmp_path_factory, originals, change)
 

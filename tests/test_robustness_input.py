@@ -118,6 +118,18 @@ def test_particles_the_kernels_cannot_take_are_refused_naming_their_line(tmp_pat
         refused(run(runfile, startfile, tmp_path / "out"), str(startfile), *words)
 
 
+def test_a_cell_of_no_size_is_refused_naming_line_2(tmp_path, pair):
+    """A spacing of 5e-324 divided by zero in the neighbour search (found by
+    the fuzz harness)."""
+    runfile, startfile = pair
+    lines = startfile.read_text().splitlines()
+    tokens = lines[1].split()
+    tokens[1] = "5e-324"
+    lines[1] = "  ".join(tokens)
+    startfile.write_text("\n".join(lines) + "\n")
+    refused(run(runfile, startfile, tmp_path / "out"), "line 2", "field 'xcell'", "ordinary size")
+
+
 def test_a_particle_written_twice_is_refused_naming_both_lines(tmp_path, pair):
     """Coincident centres have no contact normal: the twins passed through
     each other and the void ratio fell (item 4)."""
