@@ -22,11 +22,14 @@ FAINT = "#bbbbbb"
 
 
 def _pose():
-    from oval_core.testing import assembly
+    from oval_core.api import Assembly
     from oval_plugins.shape_ovoid import plugin
     from oval_plugins.shape_ovoid.kernels import contact_with_sweeps
 
-    body = assembly(plugin, [[1.0, 0.65], [0.8, 1.6]], [[20.0, 0.0], [35.0, 180.0]], 45.0)
+    body = Assembly(kshape=5, dim=3, xcell=np.eye(3) * 10.0,
+                    shape_params=np.array([[1.0, 0.65], [0.8, 1.6]]), positions=np.zeros((2, 3)),
+                    orientations=np.array([[20.0, 0.0], [35.0, 180.0]]), beta=45.0,
+                    source="<figure>")  # fmt: skip
     data = plugin.build(body)
     u = np.array([math.cos(math.radians(10.0)), 0.0, math.sin(math.radians(10.0))])
     # slide j in from afar until the kernel reports an overlap of 0.02

@@ -158,3 +158,14 @@ def test_sweep_statistics_count_torus_contacts_and_their_sweeps():
         assert total == (sweeps if kind == 3 else 0)
     assert kinds[0][0] == 3 and 1 <= kinds[0][1] <= 8
     assert kinds[1] == (1, 0)
+
+
+def test_the_docs_figure_draws_the_kernels_contact(tmp_path):
+    """docs/img/ovoid_contact.svg: the pose the kernel puts at an overlap of
+    0.02, a cap–torus contact, drawn with both bodies' arcs."""
+    from oval_plugins.shape_ovoid.figure import contact_section_svg
+
+    info = contact_section_svg(str(tmp_path / "figure.svg"))
+    assert info["overlap"] == pytest.approx(0.02, abs=1e-9)
+    assert info["kind"] == "cap–torus"
+    assert (tmp_path / "figure.svg").read_text().count("<polyline") == 8
