@@ -117,3 +117,25 @@ def test_hertz_radius_is_the_local_curvature():
     relative = np.abs(np.array(radii) / np.array(spheres) - 1.0)
     assert relative.mean() > 0.05
     assert np.all(np.array(radii) > 0.0)
+
+
+def test_ovoid_gfile_and_archive_keep_orientation_and_sweep(tmp_path):
+    """The G-file and the HDF5 archive of an ovoid run hold the quaternions,
+    the Fb columns (w, ratio) and, in the archive's macro series, sweep."""
+    from oval_core.api import Segment
+    from oval_plugins.writer_gfile.gfile import gfile_name, read_gfile
+    from oval_plugins.writer_hdf5 import archive_path, read_archive
+
+    startfile = reference_startfile("DProlate_1800")
+    scene = scene_from_legacy(runfile(tmp_path, "G", first=4.0, second=4.0), startfile)
+    scene.segments = [Segment(igoal=70, finalv=4.0, ipts=2, iplot=1)]
+    scene.plugins["writers"] = ["gfile", "hdf5"]
+    run = Run(scene, out_dir=tmp_path)
+    start = run.orient.copy()
+    run.run()
+    gfile = read_gfile(tmp_path / gfile_name(1, scene.name))
+    assert np.array_equal(gfile["particles"]["orient"], start)
+    columns = gfile["particles"]["fb_columns"]
+    assert np.array_equal(columns[:, 1], run.shape_data.params[:, 1])  # the ratio
+    archive = read_archive(archive_path(run))
+    assert np.all(archive["macro"]["sweep"] > 1.0)
