@@ -127,9 +127,12 @@ def test_tangential_force_stays_in_the_plane_of_a_turning_contact(shape):
     assert residual < 2e-5, f"the energy balance is off by {residual:.3g} of the energy"
 
 
-@pytest.mark.xfail(strict=True, reason="contact.linear books as sliding dissipation only the "
-                   "slip power -ft.vt dt: when a falling fn cuts the spring down to mu fn, the "
-                   "spring energy it loses is booked nowhere (0.16 % of this impact's energy)")
+@pytest.mark.xfail(
+    strict=True,
+    reason="contact.linear books as sliding dissipation only the "
+    "slip power -ft.vt dt: when a falling fn cuts the spring down to mu fn, the "
+    "spring energy it loses is booked nowhere (0.16 % of this impact's energy)",
+)
 def test_energy_balance_closes_while_a_shrinking_contact_slides():
     """The same impact to its end: as the bodies part, fn falls and the
     Coulomb limit cuts the stuck spring; the energy the spring loses must be
