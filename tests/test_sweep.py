@@ -103,11 +103,13 @@ def _results(out: Path) -> dict:
 def swept(series_dir, client):
     """The sweep, run once with a worker killed mid-task."""
     out = series_dir / "ensemble.sweep"
-    box = {}
+    box = {"progress": []}
 
     def go():
         try:
-            box["ds"] = sweep.run(series_dir / "ensemble.toml", client=client)
+            box["ds"] = sweep.run(series_dir / "ensemble.toml", client=client,
+                                  progress=lambda state: box["progress"].append(
+                                      (state.done, state.running, state.failed)))  # fmt: skip
         except BaseException as exc:  # handed to the test
             box["error"] = exc
 
@@ -118,11 +120,11 @@ def swept(series_dir, client):
     assert not thread.is_alive(), "the sweep did not finish"
     if "error" in box:
         raise box["error"]
-    return out, box["ds"], killed_pid, killed_task
+    return out, box["ds"], killed_pid, killed_task, box["progress"]
 
 
 def test_sweep_completes_with_a_worker_killed(swept):
-    out, ds, killed_pid, killed_task = swept
+    out, ds, killed_pid, killed_task, progress = swept
     tasks = sweep.expand(out.parent / "ensemble.toml")
     assert len(tasks) == 4 * len(FRICTIONS)
     results = _results(out)
@@ -136,10 +138,13 @@ def test_sweep_completes_with_a_worker_killed(swept):
     assert ds.attrs["tasks_run"] == len(tasks)
     assert list(ds["frict"].values) == list(FRICTIONS)
     assert list(ds["startfile"].values) == ["Dc24_001", "Dc24_002", "Dc24_003", "Dc24_broken"]
+    # the progress it showed: tasks running on both workers, then all done, two failed
+    assert max(running for _, running, _ in progress) == 2
+    assert (progress[-1][0], progress[-1][2]) == (len(tasks), 2)
 
 
 def test_broken_startfile_fails_alone_with_its_message(swept):
-    out, ds, _, _ = swept
+    out, ds, *_ = swept
     status = ds["status"].values
     assert (status[:3] == "ok").all()
     assert (status[3] == "failed").all()
@@ -162,7 +167,7 @@ def test_broken_startfile_fails_alone_with_its_message(swept):
 
 
 def test_rerun_does_no_work(swept, client):
-    out, _, _, _ = swept
+    out, *_ = swept
     stamps = {p: p.stat().st_mtime_ns for p in (out / "tasks").glob("*/result.json")}
     ds = sweep.run(out.parent / "ensemble.toml", client=client)
     assert ds.attrs["tasks_run"] == 0
@@ -178,7 +183,7 @@ def test_rerun_does_no_work(swept, client):
 
 
 def test_report_gives_the_ensemble_statistics(swept):
-    out, ds, _, _ = swept
+    out, ds, *_ = swept
     result = CliRunner().invoke(main, ["sweep", "report", str(out / "sweep.h5")])
     assert result.exit_code == 0, result.output
     lines = result.output.splitlines()

@@ -963,9 +963,11 @@ def _gather(client, spec: SweepSpec, todo: list[Task], results: dict, state: Pro
                 state.done += 1
                 state.failed += results[task.id]["status"] != "ok"
             if progress is not None:
+                # a worker may hold more tasks than it has threads; those wait
                 processing = client.processing()
-                ours = {key for keys_ in processing.values() for key in keys_} & set(task_of)
-                state.running = len(ours)
+                threads = client.nthreads()
+                state.running = sum(min(len(set(keys_) & task_of.keys()), threads.get(w, 1))
+                                    for w, keys_ in processing.items())  # fmt: skip
                 state.elapsed = time.monotonic() - started
                 ran = state.done - state.skipped
                 left = state.total - state.done
