@@ -325,8 +325,12 @@ def wall_normal_stress(stress, work_stress, plane, wforce):
         elif abs(nz) > abs(nx) and abs(nz) > abs(ny):
             d = 2
         width = plane[k + 1, 0] * nx + plane[k + 1, 1] * ny + plane[k + 1, 2] * nz
-        push = (wforce[k, 0] * nx + wforce[k, 1] * ny + wforce[k, 2] * nz
-                - (wforce[k + 1, 0] * nx + wforce[k + 1, 1] * ny + wforce[k + 1, 2] * nz))
+        push = (
+            wforce[k, 0] * nx
+            + wforce[k, 1] * ny
+            + wforce[k, 2] * nz
+            - (wforce[k + 1, 0] * nx + wforce[k + 1, 1] * ny + wforce[k + 1, 2] * nz)
+        )
         stress[d, d] = -0.5 * push * width
 
 
