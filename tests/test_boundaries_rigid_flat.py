@@ -6,6 +6,8 @@ and the refusals of bad input."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 from conftest import disks, fixed, scene, spheres
@@ -313,3 +315,31 @@ def test_toml_faces_choose_the_walls():
     sc.plugin_params["boundary.rigid_flat"] = {"faces": ["x3"]}
     with pytest.raises(InputError, match="'faces'.*x1.*x2"):
         Run(sc)
+
+
+@pytest.mark.parametrize("kshape, beta", [(3, None), (2, 45.0)])
+def test_a_tilted_elongated_particle_falls_flat_on_the_floor(kshape, beta):
+    """An ellipse or an oval put down at 30° on a frictional floor under
+    gravity turns onto its flat side: the wall's torque through the shape's
+    wall_contact has the right arm. At rest the centre is the half-height
+    above the floor less the indentation, and the axis is level."""
+    from oval_core.api import Assembly
+
+    a, ratio, tilt = 0.5, 0.6, math.radians(30.0)
+    lowest = math.sqrt((a * math.sin(tilt)) ** 2 + (a * ratio * math.cos(tilt)) ** 2)
+    assembly = Assembly(kshape=kshape, dim=2, xcell=np.diag([4.0, 4.0, 1.0]),
+                        shape_params=np.array([[a, ratio]]),
+                        positions=np.array([[2.0, lowest + 0.01, 0.0]]),
+                        orientations=np.array([[30.0]]), beta=beta, source="<test>")  # fmt: skip
+    sc = walled(assembly, [fixed(10, 1.0, ipts=10, iflexc=90)], gravity=(0.0, -G),
+                pcrit=(0.3, 0.3, 0.0), frictw=0.5)  # fmt: skip
+    sc.plugins["shape"] = {3: "ellipse", 2: "oval"}[kshape]
+    run = Run(sc)
+    run.hold_for(10**6)
+    advance(run, 150_000)
+    weight = run.mass[0] * G
+    half_height = a * ratio if kshape == 3 else float(run.params_block[0, 9])  # P_HALF_HEIGHT
+    level = math.remainder(float(run.orient[0, 0]), math.pi)
+    assert abs(level) < 1e-6
+    assert run.walls.force[0, 1] == pytest.approx(weight, rel=1e-6)
+    assert run.pos[0, 1] == pytest.approx(half_height - weight / 0.5, rel=1e-6)
