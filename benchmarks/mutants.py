@@ -305,7 +305,7 @@ MUTANTS: tuple[Mutant, ...] = (
         "    return np.sum(contacts.ft * contacts.tangent, axis=1)\n",
         (
             "tests/test_plot_values.py::test_tangential_force_values_follow_fig14_from_the_raw_arrays",
-            "oval_plugins/plot_types/tests/test_plot_types.py::test_tangential_forces_are_coloured_by_sign",
+            "tests/test_plot_values.py::test_tangential_force_signs_of_a_sheared_lattice_follow_fig14",
         ),
         "the plots' tangential force with the sign opposite to Fig. 14",
     ),

@@ -109,3 +109,43 @@ def test_tangential_force_values_follow_fig14_from_the_raw_arrays(sample_gfile, 
     np.testing.assert_allclose(np.sort(drawn_values(Path(svg), "forces")),
                                np.sort(np.linalg.norm(force, axis=1) / (p * data["d50"])),
                                rtol=6e-4)  # fmt: skip
+
+
+def test_tangential_force_signs_of_a_sheared_lattice_follow_fig14(tmp_path):
+    """The frozen lattice of tests/test_physics_closed_forms.py sheared at γ'
+    (F12, krotat 3: the particles spin at −γ'/2): a vertical contact slides
+    at γ' d/2 along +x, so the force on the upper particle is along −x and
+    turns it clockwise (negative in Fig. 14); a horizontal one slides along
+    +y, the force on the right particle is along −y and turns it
+    counter-clockwise (positive). So ``contact_forc`` with inorm 2 draws
+    four negative and four positive values, |ft| / (p D50) each."""
+    d = 0.99
+    pos = [[0.5 * d, 0.5 * d], [1.5 * d, 0.5 * d], [0.5 * d, 1.5 * d], [1.5 * d, 1.5 * d]]
+    shear = Segment(icontr="000000", defrat=(0, 0, 0, 1e-4, 0, 0), igoal=70, finalv=20.0,
+                    ipts=20, krotat=3)  # fmt: skip
+    then = Segment(icontr="000000", igoal=70, finalv=1.0, ipts=1, iplot=1, krotat=3)
+    sc = scene(disks([0.5] * 4, pos, np.eye(2) * 2 * d), [shear, then], writers=["gfile"],
+               dt=1.0, rho=100.0, frict=2.0, kn=2.0)  # fmt: skip
+    Run(sc, out_dir=tmp_path).run()
+    (path,) = sorted(tmp_path.glob("G002*.h5"))
+    data = raw(path)
+    rows = data["rows"]
+    assert rows.size == 8
+    p = -0.5 * (data["stress"][0, 0] + data["stress"][1, 1])
+    vertical = np.abs(data["normal"][rows, 1]) > 0.9
+    size = np.linalg.norm(data["ft"][rows], axis=1) / (p * data["d50"])
+    assert size.min() > 0
+    expected = np.where(vertical, -size, size)
+    svg = make_plot("contact_forc", [str(path)], build_options(inorm="tangential"),
+                    prefix=str(tmp_path / "sheared"))  # fmt: skip
+    got = drawn_values(Path(svg), "forces")
+    np.testing.assert_allclose(np.sort(got), np.sort(expected), rtol=1e-4)
+    # each drawn line by its direction on the page: the vertical ones negative
+    root = ET.parse(svg).getroot()
+    group = next(g for g in root.iter(f"{SVG}g") if g.get("id") == "layer-forces")
+    for line in group:
+        start, end = line.get("d")[1:].split("L")[:2]
+        (x1, y1), (x2, y2) = (map(float, point.split(",")) for point in (start, end))
+        upright = abs(y2 - y1) > abs(x2 - x1)
+        value = float(line.get("data-v"))
+        assert (value < 0) == upright, f"a {'vertical' if upright else 'horizontal'} line {value}"
