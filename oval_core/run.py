@@ -447,7 +447,8 @@ class Run:
         self.skin = self.params.sep * float(self.radius.min())
         # the smallest cell width must exceed one particle diameter, or a
         # particle would touch itself
-        widths = self.cell_widths()
+        with np.errstate(all="ignore"):  # a cell of no size is refused in _check_assembly
+            widths = self.cell_widths()
         largest = int(np.argmax(self.bound_r))
         outsize = float(self.bound_r[largest] / np.median(self.bound_r))
         if widths.min() <= 2.0 * self.bound_r[largest] and outsize > 10.0:
