@@ -1045,6 +1045,7 @@ class Run:
             self.fpar[F_FINALV] = segment.finalv
             self._check_goal_direction(segment, comp, second)
             self.segment_steps = None
+        self._segment_start_step = self.step_count
         self.ipar[I_KROTAT] = segment.krotat
         self.fpar[F_E0] = (self.pnrgy0 + self.knrgy0) * self.V0
         self.cparams = np.ascontiguousarray(self.control.parameters(self), dtype=np.float64)
@@ -1069,6 +1070,33 @@ class Run:
                 "moves it away: the segment would never end; change the sign of the rate or "
                 "finalv", file=self.scene.runfile or None, line=segment.line, field="finalv",
             )  # fmt: skip
+
+    def _check_goal_progress(self, segment) -> None:
+        """A goal its rate should reach in N steps that is still unmet after
+        10 N + 10 000 steps will not be met (a cohesionless assembly carries
+        no tension, a gas no stress): stop, rather than run without end."""
+        first, second = divmod(segment.igoal, 10)
+        comp = first - 1
+        if first == 7 or segment.defrat[comp] == 0.0:
+            return
+        if (segment.icontr[comp] == "1") != (second == 1):
+            return  # the goal watches what the path does not drive: no estimate
+        start = float(self.fpar[F_GOAL_START])
+        needed = abs(segment.finalv - start) / abs(segment.defrat[comp]) / self.dt
+        taken = self.step_count - getattr(self, "_segment_start_step", self.step_count)
+        if taken <= 10.0 * needed + 10_000:
+            return
+        r, s = COMPONENTS[comp]
+        what = "sigma" if second == 1 else "F"
+        now = float(self.stress[r, s] if second == 1 else self.F[r, s])
+        path = self.write_emergency(good=False)
+        raise SimulationError(
+            f"segment {self.istep} (line {segment.line}) has taken {taken} steps, more than ten "
+            f"times the {needed:.0f} its rate needs to take {what}_{COMPONENT_NAMES[comp]} from "
+            f"{start:.4g} to finalv = {segment.finalv:g}, and it stands at {now:.4g}: the "
+            "assembly cannot follow (a cohesionless assembly carries no tension, a gas no "
+            "stress)", restart_file=str(path) if path else None,
+        )  # fmt: skip
 
     def _check(self, status: int) -> None:
         k = self.kernel
@@ -1321,6 +1349,7 @@ class Run:
             self._check(status)
             if self.since_output >= ipts:
                 self._output()
+                self._check_goal_progress(segment)
             if status == kernel.GOAL:
                 if self.since_output:
                     self._output()

@@ -308,3 +308,15 @@ def test_a_goal_behind_its_rate_is_refused_when_its_segment_starts(tmp_path, pai
             "rate_22 = -5e-07 moves it away")  # fmt: skip
     edit_run(runfile, igoal=20, finalv=0.99999)  # reached after 20 time units
     assert run(runfile, startfile, tmp_path / "ok").exit_code == 0
+
+
+def test_a_stress_goal_the_assembly_cannot_reach_stops_the_run(tmp_path, pair):
+    """A tensile sigma_11 goal on cohesionless disks: the servo pulls the
+    cell apart for ever; the run stopped only when killed (item 11)."""
+    runfile, startfile = pair
+    edit_run(runfile, icontr="100000", defrat=(1e-4, 0.0, 0.0, 0.0, 0.0, 0.0), igoal=11,
+             finalv=1e-3, ipts=20)  # fmt: skip
+    result = run(runfile, startfile, tmp_path / "out")
+    assert result.exit_code == 3, result.output
+    message = result.output.strip().splitlines()[-1]
+    assert "segment 2 (line 36) has taken" in message and "cannot follow" in message
