@@ -54,7 +54,8 @@ def contact_force(
     limit = mu * fn_elastic
     if magnitude2 > limit * limit:
         # sliding: the slider caps the spring, contact damping is off (§8.1.22)
-        scale = limit / math.sqrt(magnitude2)
+        magnitude = math.sqrt(magnitude2)
+        scale = limit / magnitude
         tx *= scale
         ty *= scale
         tz *= scale
@@ -62,11 +63,12 @@ def contact_force(
         hist[e, 1] = ty
         hist[e, 2] = tz
         energy = 0.5 * fn_elastic * overlap + 0.5 * limit * limit * mparams[4]
-        # eq. (12), μ fn |v_t| dt, with the slip velocity taken along the
-        # friction force: the same in 2D, and no over-count in 3D when the
-        # slip turns away from the spring's direction
-        power = -(tx * vtx + ty * vty + tz * vtz)
-        dslide = power * dt if power > 0.0 else 0.0
+        # eq. (12)'s μ fn |v_t| dt counted as a return-mapping slider does: the
+        # cap times the plastic slip (|f_trial| − μ fn)/kt. In steady sliding it
+        # is μ fn |v_t| dt; it also counts the slip of a spring whose cap fell
+        # with fn while the surfaces did not move, which the velocity misses
+        # (docs/accuracy.md: LoadComp's energy residual)
+        dslide = limit * (magnitude - limit) * mparams[4]
         return fn_elastic, tx, ty, tz, 1, energy, dslide, 0.0, kn, kt, 0.0
     hist[e, 0] = tx
     hist[e, 1] = ty

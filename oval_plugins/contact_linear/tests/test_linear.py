@@ -45,3 +45,42 @@ def test_advised_step_is_ovals():
     assert mass == pytest.approx(9.765625)
     assert plugin.critical_time_step(mass, 0.5, mparams) == pytest.approx(1.25)
     assert plugin.critical_time_step(1.0, 0.5, mparams) == pytest.approx(0.4 / math.sqrt(1.0))
+
+
+def _sliding_pair(fn_overlap, vty, hist, mparams, dt=0.1):
+    # normal along x, tangential velocity of j relative to i along y
+    return contact_force(fn_overlap, 0.5, 1.0, 1.0, 0.0, 0.0, vty, 0.0, 1.0, 0.0, 0.0,
+                         hist, 0, dt, mparams)  # fmt: skip
+
+
+def test_steady_sliding_dissipates_mu_fn_times_the_slip():
+    """Eq. (12): a contact sliding at a constant normal force dissipates
+    μ fn |v_t| dt each step."""
+    mparams = plugin.parameters(RunParameters(kn=2.0, kratio=1.0, frict=0.4), {})
+    hist = np.zeros((1, 4))
+    for _ in range(200):  # load the spring up to the cap, then slide
+        result = _sliding_pair(0.01, 0.05, hist, mparams)
+    fn = result[0]
+    assert result[4] == 1  # sliding
+    assert result[6] == pytest.approx(0.4 * fn * 0.05 * 0.1, rel=1e-12)
+
+
+def test_a_falling_cap_counts_the_slip_it_causes():
+    """A contact sliding at its cap whose normal force then falls with no
+    tangential motion: the spring slips back to the new cap, and that slip
+    μ fn_new · (|f_t| − μ fn_new)/kt is dissipated. Counting only μ fn |v_t|
+    dt (0 here) lost it, and the energy balance with it."""
+    mparams = plugin.parameters(RunParameters(kn=2.0, kratio=1.0, frict=0.4), {})
+    kt = mparams[1]
+    hist = np.zeros((1, 4))
+    for _ in range(200):
+        _sliding_pair(0.01, 0.05, hist, mparams)
+    held = math.hypot(hist[0, 0], hist[0, 1])
+    result = _sliding_pair(0.006, 0.0, hist, mparams)  # fn falls, nothing moves
+    cap = 0.4 * result[0]
+    assert math.hypot(result[1], result[2]) == pytest.approx(cap)
+    assert result[6] == pytest.approx(cap * (held - cap) / kt, rel=1e-12)
+    # and what the spring gave up is that dissipation plus a second-order rest
+    released = 0.5 * (held**2 - cap**2) / kt
+    assert result[6] <= released
+    assert released - result[6] == pytest.approx(0.5 * (held - cap) ** 2 / kt, rel=1e-9)
