@@ -195,7 +195,8 @@ class Oval(ShapePlugin):
         if bad.size:
             p = int(bad[0])
             raise InputError(
-                f"particle {p + 1}: the height/width ratio {ratio[p]!r} is outside the range "
+                f"particle {p + 1}: the height/width ratio {float(ratio[p]):g} is outside the "
+                "range "
                 f"{lower:.6g} < ratio < {upper:.6g} that eq. (2) allows for beta = {beta:g}°",
                 file=assembly.source,
                 line=line_of(p),
