@@ -14,7 +14,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from oval_core.errors import InputError
+from oval_core.errors import InputError, PluginError, SimulationError
 from oval_core.hookspecs import hookimpl
 from oval_core.result import Result, Snapshot, stack_records
 
@@ -69,8 +69,10 @@ def run(
     Raises
     ------
     InputError, PluginError
-        For a scene that cannot run; SimulationError when a guard stops the
-        run (the files written so far stay).
+        For a scene that cannot run (a plugin error names the scene file).
+    SimulationError
+        When a guard stops the run, or a file cannot be written (the files
+        written so far stay).
     """
     from dataclasses import replace
 
@@ -85,12 +87,21 @@ def run(
         plugins["writers"] = [w for w in writers if w != "screen"]
     scene_run = replace(scene, plugins=plugins) if plugins != scene.plugins else scene
     folder = Path(out) if out is not None else Path(tempfile.mkdtemp(prefix=f"oval-{scene.name}-"))
-    simulation = Run(scene_run, out_dir=folder, extra_plugins=extra_plugins)
+    try:
+        simulation = Run(scene_run, out_dir=folder, extra_plugins=extra_plugins)
+    except PluginError as exc:  # name the scene file that chose the plugin
+        if scene.runfile and str(scene.runfile) not in str(exc):
+            raise PluginError(f"{scene.runfile}: {exc}") from None
+        raise
     if checkpoint_every is not None:
         simulation.checkpoint_every = checkpoint_every
     collector = _Collector()
     simulation.registry.manager.register(collector, name="api.records")
-    summary = simulation.run()
+    try:
+        summary = simulation.run()
+    except OSError as exc:  # the folder or the disk, not the scene: one line, exit 3
+        raise SimulationError(f"could not write {exc.filename or folder}: "
+                              f"{exc.strerror or exc}") from None  # fmt: skip
     archive = folder / f"{scene.name}.h5"  # writer.hdf5's: its snapshots before the G-files'
     return Result(
         name=scene.name,

@@ -13,7 +13,7 @@ from pathlib import Path
 import click
 
 from oval_core import __version__
-from oval_core.errors import InputError, PluginError, SimulationError, user_errors
+from oval_core.errors import InputError, PluginError, user_errors
 
 #: kinds a --with option replaces (the others add to the scene's list)
 SINGLE_KINDS = ("shape", "contact", "boundary", "control", "body")
@@ -85,7 +85,7 @@ def run_command(runfile, startfile, out_dir, with_plugins, overwrite, resume, ch
     continues the run that stopped there (Ctrl-C, SIGTERM, a kill after a
     checkpoint) on the path it came from.
     """
-    from oval_core.run import Run
+    from oval_core import actions  # the one implementation: oval.run
 
     every = checkpoint_interval(checkpoint)
     if resume is not None:
@@ -97,18 +97,7 @@ def run_command(runfile, startfile, out_dir, with_plugins, overwrite, resume, ch
         scene = load_scene(runfile, startfile)
         apply_with(scene, with_plugins)
         guard_out_dir(scene, Path(out_dir), overwrite)
-    try:
-        run = Run(scene, out_dir=out_dir)
-    except PluginError as exc:  # name the scene file that chose the plugin
-        if scene.runfile and str(scene.runfile) not in str(exc):
-            raise PluginError(f"{scene.runfile}: {exc}") from None
-        raise
-    run.checkpoint_every = every
-    try:
-        summary = run.run()
-    except OSError as exc:  # the folder or the disk, not the scene: one line, exit 3
-        raise SimulationError(f"could not write {exc.filename or out_dir}: "
-                              f"{exc.strerror or exc}") from None  # fmt: skip
+    summary = actions.run(scene, out=out_dir, checkpoint_every=every).summary
     if summary.get("stopped"):
         sys.exit(143 if str(summary["stopped"]).startswith("terminated") else 130)
 

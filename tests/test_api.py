@@ -17,6 +17,7 @@ from oval_core import scene as core_scene
 from oval_core.cli import main
 from oval_core.errors import InputError, OvalError, PluginError
 from oval_core.formats.runfile import read_runfile, write_runfile
+from oval_core.result import Result
 
 SAMPLES = REPO / "samples"
 DISKS = SAMPLES / "startfiles" / "Dcircles_1000"
@@ -58,6 +59,24 @@ def test_oval_run_writes_the_same_b_file_as_the_command_bit_for_bit(api_run, sho
     # the A-file and the G-files hold the same numbers too
     assert (api_run.out / "ABiax.txt").read_bytes() == (cli_out / "ABiax.txt").read_bytes()
     assert [p.name for p in api_run.gfiles] == ["G001Biax.h5", "G002Biax.h5"]
+
+
+def test_the_run_command_is_a_thin_layer_over_oval_run(short_biaxial, tmp_path, monkeypatch):
+    """``oval run`` hands its scene, folder and checkpoint setting to ``oval.run``."""
+    import oval_core.actions
+
+    calls = []
+
+    def spy(scene, out=None, progress=True, extra_plugins=(), checkpoint_every=None):
+        calls.append((scene.name, str(out), progress, checkpoint_every))
+        return Result(name=scene.name, out=tmp_path, records={}, summary={"stopped": None})
+
+    monkeypatch.setattr(oval_core.actions, "run", spy)
+    args = ["run", str(short_biaxial), str(DISKS), "--out", str(tmp_path / "o"),
+            "--checkpoint-every", "500"]  # fmt: skip
+    result = CliRunner().invoke(main, args)
+    assert result.exit_code == 0, result.output
+    assert calls == [("Biax", str(tmp_path / "o"), True, 500)]
 
 
 def test_progress_false_shows_no_table_and_changes_no_number(short_biaxial, api_run, tmp_path,
