@@ -169,3 +169,31 @@ def test_the_docs_figure_draws_the_kernels_contact(tmp_path):
     assert info["overlap"] == pytest.approx(0.02, abs=1e-9)
     assert info["kind"] == "cap–torus"
     assert (tmp_path / "figure.svg").read_text().count("<polyline") == 8
+
+
+def test_wall_contact_is_the_support_towards_the_wall():
+    """Against a rigid wall (inward normal n, centre at distance d): the
+    penetration is the sampled support along −n less d, the arm ends on the
+    wall (a·n = −d) at the deepest point's foot; ratio 1 gives the sphere's."""
+    from oval_core.testing.outline import quaternion_matrix
+    from oval_plugins.shape_ovoid.kernels import wall_contact
+
+    rng = np.random.default_rng(5)
+    body = assembly(plugin, [[0.5, 0.65], [0.5, 1.6], [0.4, 1.0]], rng.uniform(0, 170, (3, 2)),
+                    45.0)  # fmt: skip
+    data = plugin.build(body)
+    for _ in range(200):
+        k = int(rng.integers(0, 3))
+        n = rng.normal(size=3)
+        n /= np.linalg.norm(n)
+        r = quaternion_matrix(data.orient[k])
+        reach = float(support(body, k, (-n @ r)[None])[0])
+        distance = reach - rng.uniform(-0.02, 0.05)
+        touching, overlap, ax, ay, az, rcurv = wall_contact(data.params, data.orient, k, *n,
+                                                            distance)  # fmt: skip
+        assert touching == (reach > distance)
+        if touching:
+            assert overlap == pytest.approx(reach - distance, abs=1e-6)
+            assert np.dot([ax, ay, az], n) == pytest.approx(-distance, abs=1e-12)
+            if k == 2:
+                assert rcurv == pytest.approx(0.4, rel=1e-12)
