@@ -288,13 +288,18 @@ def convert_command(runfile, startfile, output) -> None:
               type=click.Path(file_okay=False),
               help="accuracy: folder for accuracy.csv and work_precision.svg.")  # fmt: skip
 @click.option("--slow", is_flag=True, help="stability: include the slow cases.")
+@click.option("--peer", type=click.Choice(["lammps"]), default=None,
+              help="throughput: also run the peer code on the same work and print the ratio.")
+@click.option("--peer-ranks", default=1, show_default=True,
+              help="throughput: MPI ranks for the peer (mpirun -np).")  # fmt: skip
 @user_errors
 def bench_command(what, args, steps, repeat, dt_fractions, rates, algoris, duration, out_dir,
-                  slow) -> None:  # fmt: skip
+                  slow, peer, peer_ranks) -> None:  # fmt: skip
     """Measurements and studies.
 
     \b
     oval bench throughput STARTFILE...   particle-steps per second on D-files
+                                         (--peer lammps: LAMMPS beside it, and the ratio)
     oval bench accuracy SCENE            work-precision study: CSV + SVG in --out
     oval bench stability [CASE...]       the stability matrix, as a table
 
@@ -310,17 +315,29 @@ def bench_command(what, args, steps, repeat, dt_fractions, rates, algoris, durat
             raise click.BadParameter(f"expected comma-separated numbers, got {text!r}") from exc
 
     if what == "throughput":
-        from oval_core.apps.bench import throughput
+        from oval_core.apps.bench import side_by_side, throughput
 
         if not args:
             raise click.UsageError("bench throughput needs one or more STARTFILEs")
         for path in args:
-            result = throughput(path, steps=steps, repeat=repeat)
+            if peer:
+                result = side_by_side(path, peer, steps=steps, repeat=repeat, ranks=peer_ranks)
+            else:
+                result = throughput(path, steps=steps, repeat=repeat)
             click.echo(
                 f"{Path(path).name}: n={result['n']} steps={result['steps']} "
                 f"particle-steps/s={result['particle_steps_per_s']:.3e} "
                 f"(median of {repeat}; contacts {result['contacts']})"
             )
+            if "ratio" in result:
+                click.echo(
+                    f"  {peer} ({peer_ranks} rank{'s' if peer_ranks > 1 else ''}): "
+                    f"particle-steps/s={result['peer_particle_steps_per_s']:.3e}  "
+                    f"oval/{peer} = {result['ratio']:.2f}"
+                )
+            elif peer:
+                why = result.get("peer_skipped") or result.get("peer_error")
+                click.echo(f"  {peer}: no figure ({why})")
         return
     import tempfile
 

@@ -74,3 +74,37 @@ def throughput(startfile: str, steps: int = 2000, repeat: int = 3, lateral: str 
         "rebuilds": last.nupd,
         "lateral": lateral,
     }
+
+
+PEERS = ("lammps",)
+
+
+def side_by_side(startfile: str, peer: str = "lammps", steps: int = 2000, repeat: int = 3,
+                 ranks: int = 1) -> dict:  # fmt: skip
+    """oval's throughput and the peer's on one D-file, measured one after the
+    other in this call, and their ratio (oval / peer).
+
+    The peer runs the same work (benchmarks/README.md: Hooke normal and
+    tangential springs with history, Coulomb μ = 0.5, periodic, x2 compressed
+    at a fixed rate with the lateral sides fixed) for the same number of
+    steps; its figure is n·steps over LAMMPS's own loop time. Where the peer
+    cannot run (not installed, a shape it does not model) the row says why in
+    ``peer_skipped`` or ``peer_error`` and has no ratio.
+    """
+    from oval_core.apps import peer_lammps
+
+    if peer not in PEERS:
+        raise ValueError(f"unknown peer {peer!r}: oval compares with {', '.join(PEERS)}")
+    ours = throughput(startfile, steps=steps, repeat=repeat)
+    theirs = peer_lammps.run_peer(startfile, steps=steps, mode="oedo", repeat=repeat,
+                                  ranks=ranks)  # fmt: skip
+    row = dict(ours, peer=peer, peer_ranks=ranks)
+    if "particle_steps_per_s" in theirs:
+        row["peer_particle_steps_per_s"] = theirs["particle_steps_per_s"]
+        row["ratio"] = ours["particle_steps_per_s"] / theirs["particle_steps_per_s"]
+        row["peer_version"] = theirs.get("lammps_version", "")
+    elif "skipped" in theirs:
+        row["peer_skipped"] = theirs["skipped"]
+    else:
+        row["peer_error"] = theirs.get("error", "the peer gave no figure")
+    return row
