@@ -97,10 +97,10 @@ from types import MappingProxyType
 
 import numpy as np
 
-from oval_core.errors import InputError
+from oval_core.errors import InputError, PluginError
 
-__all__ = ["ShapeData", "ShapePlugin", "ContactPlugin", "BoundaryPlugin", "ControlPlugin",
-           "BodyForcePlugin"]  # fmt: skip
+__all__ = ["ShapeData", "ShapePlugin", "DFileLayout", "ContactPlugin", "BoundaryPlugin",
+           "ControlPlugin", "BodyForcePlugin"]  # fmt: skip
 
 
 @dataclass
@@ -123,26 +123,99 @@ class ShapeData:
     mean_radius: np.ndarray
 
 
+@dataclass(frozen=True)
+class DFileLayout:
+    """How a shape's particles are written in a D-file (manual §9.2), from
+    the shape plugin's declaration (:meth:`ShapePlugin.dfile_layout`).
+
+    A particle is ``shape_columns`` numbers, the centre (``dim`` numbers),
+    then ``orientation_columns`` numbers; ``fields`` names all of them in
+    file order (for messages). ``splice_angle``: line 4 holds β.
+    ``legacy``: OVAL's own shape, whose line 1 is its ``kshape`` number;
+    any other shape's line 1 is ``shape.<name>`` (oval's extension).
+    """
+
+    shape: str
+    kshape: int
+    dim: int
+    shape_columns: int
+    orientation_columns: int
+    fields: tuple[str, ...]
+    splice_angle: bool
+    legacy: bool
+
+    @property
+    def columns(self) -> int:
+        """Numbers per particle."""
+        return len(self.fields)
+
+
 class ShapePlugin:
     """Base for shape plugins.
 
-    Subclasses set ``name``, ``kshape`` (D-file line 1), ``dim``,
-    ``kernel_module`` (import path of the module holding ``pair_contact``),
-    ``rotation`` (``"planar"`` or ``"isotropic"``: which rotation integrator
-    the core composes; see :data:`oval_core.compose.ROTATIONS`) and implement :meth:`build` and
+    Subclasses set ``name`` (the registered name, which files record),
+    ``kshape`` (OVAL's D-file code 1–5 for its own shapes; leave 0 for any
+    other), ``dim``, ``kernel_module`` (import path of the module holding
+    ``pair_contact``), ``rotation`` (``"planar"`` or ``"isotropic"``: which
+    rotation integrator the core composes; see
+    :data:`oval_core.compose.ROTATIONS`), the D-file layout
+    (``dfile_columns``, ``orientation_columns``, optionally ``dfile_fields``
+    and ``has_splice_angle``) and implement :meth:`build` and
     :meth:`dfile_rows`.
     """
 
     kind = "shape"
     name = ""
+    #: OVAL's code for its five shapes (D-file line 1); 0 for another shape,
+    #: whose D-files carry ``shape.<name>`` on line 1 instead
     kshape = 0
     dim = 2
     kernel_module = ""
     rotation = "planar"
-    #: number of columns of a particle line in the D-file
+    #: number of columns of a particle line in the D-file: the shape's own
+    #: numbers, the centre (dim numbers), the orientation numbers
     dfile_columns = 0
     #: number of orientation columns among them (after the positions)
     orientation_columns = 0
+    #: the names of those columns in file order, for the D-file reader's
+    #: messages (default: ``size``/``shape2``…, ``x1``…, ``orientation1``…)
+    dfile_fields: tuple[str, ...] = ()
+
+    def dfile_layout(self) -> DFileLayout:
+        """The D-file layout this plugin declares, checked.
+
+        Raises PluginError naming the plugin when the declaration cannot
+        describe a particle line (no shape column, a field list of another
+        length, a dimension other than 2 or 3)."""
+        key = f"shape.{self.name}"
+        dim = int(self.dim)
+        columns = int(self.dfile_columns)
+        orientation = int(self.orientation_columns)
+        shape_columns = columns - dim - orientation
+        if dim not in (2, 3):
+            raise PluginError(f"{key}: dim must be 2 or 3, got {self.dim!r}")
+        if orientation < 0 or shape_columns < 1:
+            raise PluginError(
+                f"{key}: dfile_columns = {self.dfile_columns!r} leaves no shape column before "
+                f"the centre ({dim} numbers) and the {orientation} orientation column(s); "
+                "declare dfile_columns = shape numbers + dim + orientation_columns"
+            )
+        fields = tuple(str(f) for f in self.dfile_fields)
+        if not fields:
+            fields = (("size",) + tuple(f"shape{k}" for k in range(2, shape_columns + 1))
+                      + tuple(f"x{k}" for k in range(1, dim + 1))
+                      + tuple(f"orientation{k}" for k in range(1, orientation + 1)))  # fmt: skip
+        if len(fields) != columns:
+            raise PluginError(f"{key}: dfile_fields names {len(fields)} columns, "
+                              f"dfile_columns = {columns}")  # fmt: skip
+        from oval_core.scene import KSHAPE_PLUGINS
+
+        return DFileLayout(
+            shape=self.name, kshape=int(self.kshape or 0), dim=dim, shape_columns=shape_columns,
+            orientation_columns=orientation, fields=fields,
+            splice_angle=bool(self.has_splice_angle),
+            legacy=KSHAPE_PLUGINS.get(int(self.kshape or 0)) == self.name,
+        )  # fmt: skip
 
     def build(self, assembly) -> ShapeData:  # pragma: no cover - interface
         raise NotImplementedError

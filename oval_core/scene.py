@@ -15,6 +15,9 @@ import numpy as np
 
 #: kshape (D-file line 1, manual §9.1.1) → the shape plugin that reads it.
 KSHAPE_PLUGINS = {1: "circle", 2: "oval", 3: "ellipse", 4: "sphere", 5: "ovoid"}
+#: the other way: the legacy shapes' names → their kshape. Any other shape is
+#: recorded in files by its registered name (docs/formats.md, "D-file").
+LEGACY_KSHAPES = {name: kshape for kshape, name in KSHAPE_PLUGINS.items()}
 #: imodel (RunFile, manual §8.1.11) → contact plugin. OVAL's text calls the
 #: linear model both 0 and 1; both are accepted.
 IMODEL_PLUGINS = {0: "linear", 1: "linear", 5: "hertz_mindlin"}
@@ -100,7 +103,8 @@ class Assembly:
     Attributes
     ----------
     kshape : int
-        1 circle, 2 oval, 3 ellipse, 4 sphere, 5 ovoid (§9.1.1).
+        1 circle, 2 oval, 3 ellipse, 4 sphere, 5 ovoid (§9.1.1); for another
+        shape, the ``kshape`` its plugin declares (0: none).
     dim : int
         2 or 3.
     xcell : (3, 3) float array
@@ -121,6 +125,10 @@ class Assembly:
         ellipses; γ1, γ2 for ovoids), k = 0 for circles and spheres.
     source : str
         Where it came from (file name), for messages and output headers.
+    shape : str
+        The registered name of the shape plugin (``"circle"``, or a third
+        party's ``"capsule"``), which files record; left empty, the name of
+        the legacy ``kshape`` (1–5), or ``""`` when ``kshape`` is none of them.
     """
 
     kshape: int
@@ -133,10 +141,23 @@ class Assembly:
     source: str = ""
     #: particle line numbers in the source file, for error messages
     lines: np.ndarray | None = None
+    shape: str = ""
+
+    def __post_init__(self) -> None:
+        legacy_name = KSHAPE_PLUGINS.get(self.kshape, "")
+        # an OVAL shape's name goes with its kshape (also after replace(kshape=...))
+        if not self.shape or (legacy_name and self.shape in LEGACY_KSHAPES):
+            self.shape = legacy_name or self.shape
 
     @property
     def n(self) -> int:
         return int(self.positions.shape[0])
+
+    @property
+    def legacy(self) -> bool:
+        """True when the shape is one of OVAL's (kshape 1–5 under its own
+        name): its files carry the number, in OVAL's exact layout."""
+        return KSHAPE_PLUGINS.get(self.kshape) == self.shape
 
 
 @dataclass

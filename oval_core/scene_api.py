@@ -230,7 +230,7 @@ class Scene(_core.Scene):
         if not self.plugins:
             from oval_core.formats.legacy import default_plugins
 
-            self.plugins = default_plugins(self.assembly.kshape, self.params.imodel)
+            self.plugins = default_plugins(self.assembly, self.params.imodel)
         self.segments = [_as_segment(s) for s in self.segments]
 
     # ------------------------------------------------------------- loading
@@ -269,7 +269,7 @@ class Scene(_core.Scene):
         ``Segment`` objects (or mappings of their fields). ``params``:
         RunFile parameters by the manual's names (``algori=2``, ``frict=0.5``,
         ``pcrit=(0.05, 0.05, 0.0)`` …), the rest at their defaults. Plugins
-        follow OVAL's choices (shape from kshape, contact from imodel,
+        follow OVAL's choices (the shape the assembly names, contact from imodel,
         periodic, servo, A-, B-file and screen writers) unless ``plugins``
         names others.
         """

@@ -3,9 +3,15 @@
 Layout:
 
 * line 1: ``kshape`` (i1): 1 circle, 2 oval, 3 ellipse, 4 sphere, 5 ovoid;
+  for any other shape, oval's extension: ``shape.<name>`` alone on the line,
+  the registered name of its plugin, whose declared layout
+  (:meth:`~oval_core.contracts.ShapePlugin.dfile_layout`) gives the rest.
+  A legacy line 1 starts with a digit, this one with a letter, so neither
+  can be read as the other (and OVAL refuses such a file at line 1);
 * line 2: ``np, xcell(1,1), xcell(2,2), xcell(3,3)`` (i6, 3(1pd25.17));
 * line 3: ``xcell(1,2), xcell(1,3), xcell(2,3)`` (6x, 3(1pd25.17));
-* line 4, ovals and ovoids only: the splice angle ``beta`` in degrees;
+* line 4, ovals and ovoids only (and shapes declaring ``has_splice_angle``):
+  the splice angle ``beta`` in degrees;
 * then the particles, P numbers each, as a stream of numbers: a particle
   may run over several lines (the ovoid samples put 4 numbers on a line
   and 3 on the next) and the columns need not line up (§9.2.1).
@@ -32,11 +38,13 @@ from pathlib import Path
 
 import numpy as np
 
+from oval_core.contracts import DFileLayout
 from oval_core.errors import InputError, PluginError
 from oval_core.formats.runfile import fortran_int, fortran_real
-from oval_core.scene import KSHAPE_PLUGINS, Assembly
+from oval_core.scene import KSHAPE_PLUGINS, LEGACY_KSHAPES, Assembly
 
-__all__ = ["read_dfile", "write_dfile", "format_dfile", "PARTICLE_FIELDS"]
+__all__ = ["read_dfile", "write_dfile", "format_dfile", "PARTICLE_FIELDS", "check_dfile_shape",
+           "shape_layout", "require_shape_plugin", "SHAPE_NAME"]  # fmt: skip
 
 #: The fields of one particle, per kshape, in file order.
 PARTICLE_FIELDS: dict[int, tuple[str, ...]] = {
@@ -51,6 +59,9 @@ _DIM = {1: 2, 2: 2, 3: 2, 4: 3, 5: 3}
 _HAS_BETA = (2, 5)
 # Numbers per line when writing, as in the sample files (ovoids wrap 4 + 3).
 _PER_LINE = {1: 3, 2: 5, 3: 5, 4: 4, 5: 4}
+
+#: line 1 of a D-file of a shape that is not OVAL's (oval's extension)
+SHAPE_NAME = re.compile(r"shape\.([A-Za-z][A-Za-z0-9_-]*)")
 
 _CELL_DIAGONAL = ("xcell(1,1)", "xcell(2,2)", "xcell(3,3)")
 _CELL_OFFSETS = ("xcell(1,2)", "xcell(1,3)", "xcell(2,3)")
@@ -76,6 +87,93 @@ class _Spelling:
 
     values: np.ndarray
     tokens: list[str]
+
+
+# --------------------------------------------------------------------------- layouts
+
+
+def _legacy_layout(kshape: int) -> DFileLayout:
+    """OVAL's own layout of kshape 1–5 (Table 5 of the manual), without importing a plugin."""
+    fields = PARTICLE_FIELDS[kshape]
+    dim = _DIM[kshape]
+    return DFileLayout(shape=KSHAPE_PLUGINS[kshape], kshape=kshape, dim=dim,
+                       shape_columns=_SHAPE_COLUMNS[kshape],
+                       orientation_columns=len(fields) - _SHAPE_COLUMNS[kshape] - dim,
+                       fields=fields, splice_angle=kshape in _HAS_BETA, legacy=True)  # fmt: skip
+
+
+def _missing_plugin(name: str) -> str:
+    return (f"the particles are of shape.{name}, which no installed plugin provides: install "
+            f"the package that publishes shape.{name} (an entry point of group 'oval') or put "
+            f"it in a plugins.d folder; 'oval plugins' lists the shapes installed")  # fmt: skip
+
+
+def require_shape_plugin(name: str, *, file: str | None = None, line: int | None = None,
+                         field: str = "shape") -> None:  # fmt: skip
+    """Raise InputError naming the plugin to install when no plugin
+    ``shape.<name>`` is found (metadata only, nothing imported); OVAL's five
+    shapes always pass."""
+    if name in LEGACY_KSHAPES:
+        return
+    from oval_core.registry import find_plugins
+
+    if f"shape.{name}" not in find_plugins():
+        raise InputError(_missing_plugin(name), file=file, line=line, field=field)
+
+
+def shape_layout(shape, *, file: str | None = None, line: int | None = None) -> DFileLayout:
+    """The D-file layout of a shape: a plugin object, or a registered name
+    (``"capsule"`` or ``"shape.capsule"``). OVAL's shapes by name use Table 5
+    without importing anything; another name imports its plugin.
+
+    Raises InputError naming ``file``/``line`` and the plugin to install when
+    it is not installed; PluginError when it cannot be loaded or declares no
+    usable layout."""
+    if isinstance(shape, str):
+        name = shape.removeprefix("shape.")
+        if name in LEGACY_KSHAPES:
+            return _legacy_layout(LEGACY_KSHAPES[name])
+        require_shape_plugin(name, file=file, line=line)
+        from oval_core.registry import Registry
+
+        shape = Registry().load("shape", name)
+    layout = shape.dfile_layout()
+    if not layout.legacy:
+        return layout
+    # OVAL's own shape: the file layout is Table 5's, whatever names the plugin gives
+    legacy = _legacy_layout(layout.kshape)
+    if (legacy.columns, legacy.dim) != (layout.columns, layout.dim):
+        raise PluginError(
+            f"shape.{layout.shape} declares kshape {layout.kshape} with {layout.columns} "
+            f"D-file columns in {layout.dim}D; kshape {layout.kshape} has {legacy.columns} "
+            f"({', '.join(legacy.fields)}) in {legacy.dim}D"
+        )
+    return legacy
+
+
+def check_dfile_shape(shape) -> DFileLayout:
+    """Whether assemblies of ``shape`` (a shape plugin, or its registered
+    name) can be written to a D-file, and read back: returns the layout, or
+    raises PluginError (InputError when no such plugin is installed) saying
+    why not, in one line naming the plugin.
+
+    OVAL's five shapes are written with their kshape; any other shape with
+    ``shape.<name>`` on line 1, which needs a name that is one word
+    (letters, digits, ``_``, ``-``, a letter first) and a layout
+    (``dfile_columns``, ``orientation_columns``, ``dim``) that leaves at least
+    one shape number before the centre. ``oval pack`` calls this before
+    compacting, so a shape it cannot write is refused at once.
+    """
+    if not isinstance(shape, str):
+        name = str(getattr(shape, "name", "") or "")
+        if not SHAPE_NAME.fullmatch(f"shape.{name}"):
+            raise PluginError(f"shape plugin {name!r}: D-files record a shape by its name, "
+                              "which must be one word (letters, digits, _ or -, a letter "
+                              "first)")  # fmt: skip
+    elif not SHAPE_NAME.fullmatch("shape." + shape.removeprefix("shape.")):
+        raise PluginError(f"shape {shape!r}: not a name a D-file can record (one word: "
+                          "letters, digits, _ or -, a letter first)")  # fmt: skip
+    return shape_layout(shape)
 
 
 # --------------------------------------------------------------------------- reading
@@ -123,10 +221,9 @@ def _header_real(path: str, token: str, number: int, name: str) -> float:
 
 @dataclass
 class _Header:
-    """Lines 1–4 of a D-file: the shape number, the cell and β, with their text."""
+    """Lines 1–4 of a D-file: the shape, the cell and β, with their text."""
 
-    kshape: int
-    dim: int
+    layout: DFileLayout
     n: int
     diagonal: list[float]
     offsets: list[float]
@@ -134,23 +231,46 @@ class _Header:
     spellings: list[str]
     body: int  # the line the particles start on
 
+    @property
+    def kshape(self) -> int:
+        return self.layout.kshape
 
-def _read_header(source: str, lines: list[str]) -> _Header:
-    """Lines 1–4: kshape, np and the cell spacings, the shear offsets, β."""
+    @property
+    def dim(self) -> int:
+        return self.layout.dim
+
+
+_EXPECTED_LINE1 = ("kshape 1 (circle), 2 (oval), 3 (ellipse), 4 (sphere) or 5 (ovoid), or "
+                   "shape.<name> for a shape of a plugin")  # fmt: skip
+
+
+def _read_shape(source: str, lines: list[str]) -> DFileLayout:
+    """Line 1: OVAL's kshape, or oval's extension ``shape.<name>``."""
     first = lines[0].split() if lines else []
     if not first:
         got = "the file is empty" if not lines else "got a blank line"
-        raise _error(source, f"expected kshape (1, 2, 3, 4 or 5), {got}", 1, "kshape")
+        raise _error(source, f"expected {_EXPECTED_LINE1}, {got}", 1, "kshape")
+    if first[0][:1].isalpha():
+        match = SHAPE_NAME.fullmatch(first[0])
+        if match is None:
+            raise _error(source, f"expected {_EXPECTED_LINE1}, got {first[0]!r}", 1, "kshape")
+        if len(first) > 1:
+            raise _error(source, f"expected {first[0]} alone on line 1, got also "
+                                 f"{' '.join(first[1:])!r}", 1, "shape")  # fmt: skip
+        try:
+            return shape_layout(match.group(1), file=source, line=1)
+        except PluginError as exc:
+            raise _error(source, str(exc), 1, "shape") from None
     kshape = fortran_int(first[0])
     if kshape not in PARTICLE_FIELDS:
-        raise _error(
-            source,
-            f"expected kshape 1 (circle), 2 (oval), 3 (ellipse), 4 (sphere) "
-            f"or 5 (ovoid), got {first[0]!r}",
-            1,
-            "kshape",
-        )
-    dim = _DIM[kshape]
+        raise _error(source, f"expected {_EXPECTED_LINE1}, got {first[0]!r}", 1, "kshape")
+    return _legacy_layout(kshape)
+
+
+def _read_header(source: str, lines: list[str]) -> _Header:
+    """Lines 1–4: the shape, np and the cell spacings, the shear offsets, β."""
+    layout = _read_shape(source, lines)
+    dim = layout.dim
 
     # line 2: np and the cell spacings
     tokens = _header_line(source, lines, 2, ("np", *_CELL_DIAGONAL))
@@ -182,10 +302,10 @@ def _read_header(source: str, lines: list[str]) -> _Header:
         _header_real(source, t, 3, name) for t, name in zip(tokens, _CELL_OFFSETS, strict=True)
     ]
 
-    # line 4: beta, ovals and ovoids only
+    # line 4: beta, ovals and ovoids only (and shapes that declare a splice angle)
     beta = None
     body = 4
-    if kshape in _HAS_BETA:
+    if layout.splice_angle:
         (token,) = _header_line(source, lines, 4, ("beta",))
         beta = _header_real(source, token, 4, "beta")
         if not 0 < beta <= 90:
@@ -197,14 +317,14 @@ def _read_header(source: str, lines: list[str]) -> _Header:
             )
         spellings.append(token)
         body = 5
-    return _Header(kshape, dim, n, diagonal, offsets, beta, spellings, body)
+    return _Header(layout, n, diagonal, offsets, beta, spellings, body)
 
 
 def _read_particles(source: str, lines: list[str], head: _Header):
     """The particle fields, read as a stream of numbers from line ``head.body``.
 
     Returns (values (n·P,), their tokens, the line of each token)."""
-    names = PARTICLE_FIELDS[head.kshape]
+    names = head.layout.fields
     n, width = head.n, len(names)
     stream: list[str] = []
     stream_lines: list[int] = []
@@ -252,28 +372,28 @@ def _positive(values: np.ndarray) -> np.ndarray:
 
 
 @functools.cache
-def _plugin_column_checks(kshape: int) -> dict:
-    """The checks of D-file shape columns that the shape plugin of ``kshape``
+def _plugin_column_checks(shape: str) -> dict:
+    """The checks of D-file shape columns that the plugin ``shape.<shape>``
     declares (its ``dfile_column_checks``: column → (what is expected, test
     of the column's values)); none where that plugin is not installed."""
     from oval_core.registry import Registry
 
     try:
-        shape = Registry().load("shape", KSHAPE_PLUGINS[kshape])
+        plugin = Registry().load("shape", shape)
     except PluginError:
         return {}
-    return dict(getattr(shape, "dfile_column_checks", None) or {})
+    return dict(getattr(plugin, "dfile_column_checks", None) or {})
 
 
-def _check_columns(source: str, kshape: int, table, stream, token_lines) -> None:
-    """Positive first shape field and ratio, and the shape plugin's own checks,
-    naming the particle's line and field."""
-    names = PARTICLE_FIELDS[kshape]
+def _check_columns(source: str, layout: DFileLayout, table, stream, token_lines) -> None:
+    """Positive first shape field (and, for OVAL's elongated shapes, ratio),
+    and the shape plugin's own checks, naming the particle's line and field."""
+    names = layout.fields
     width = len(names)
     checks = {0: (f"a {names[0]} > 0", _positive)}
-    if _SHAPE_COLUMNS[kshape] == 2:
+    if layout.legacy and layout.shape_columns == 2:
         checks[1] = ("a ratio > 0", _positive)
-    checks.update(_plugin_column_checks(kshape))
+    checks.update(_plugin_column_checks(layout.shape))
     for column, (expected, test) in sorted(checks.items()):
         bad = np.flatnonzero(~np.asarray(test(table[:, column]), dtype=bool))
         if bad.size:
@@ -291,7 +411,8 @@ def read_dfile(path: str | Path) -> Assembly:
 
     The particle numbers are read as a stream, so a particle may span lines
     and columns need not be aligned. Fortran spellings (``1.0D+01``,
-    ``0.``) are accepted. Checked here: ``kshape`` 1–5, ``np >= 1``,
+    ``0.``) are accepted. Checked here: ``kshape`` 1–5, or ``shape.<name>``
+    of an installed shape plugin (whose declared layout is then read), ``np >= 1``,
     positive cell spacings (``xcell(3,3)`` only in 3D: 2D ignores it),
     ``0 < beta <= 90`` for ovals and ovoids, a positive first shape field
     (radius / half-width), a positive ratio, what the shape plugin adds
@@ -303,7 +424,8 @@ def read_dfile(path: str | Path) -> Assembly:
     ------
     InputError
         Naming the file, the line and the field (e.g. ``'radius'`` of
-        particle 17) and what was expected.
+        particle 17) and what was expected; for a ``shape.<name>`` no plugin
+        provides, the plugin to install.
     """
     path = Path(path)
     source = str(path)
@@ -322,21 +444,22 @@ def read_dfile(path: str | Path) -> Assembly:
         lines.pop()
 
     head = _read_header(source, lines)
-    kshape, dim, n = head.kshape, head.dim, head.n
+    layout, dim, n = head.layout, head.dim, head.n
     values, stream, stream_lines = _read_particles(source, lines, head)
-    width = len(PARTICLE_FIELDS[kshape])
+    width = layout.columns
     table = values.reshape(n, width)
     token_lines = np.asarray(stream_lines, dtype=np.int64).reshape(n, width)
-    _check_columns(source, kshape, table, stream, token_lines)
+    _check_columns(source, layout, table, stream, token_lines)
 
-    shape_columns = _SHAPE_COLUMNS[kshape]
+    shape_columns = layout.shape_columns
     positions = np.zeros((n, 3))
     positions[:, :dim] = table[:, shape_columns : shape_columns + dim]
     xcell = np.zeros((3, 3))
     xcell[0, 0], xcell[1, 1], xcell[2, 2] = head.diagonal
     xcell[0, 1], xcell[0, 2], xcell[1, 2] = head.offsets
     assembly = Assembly(
-        kshape=kshape,
+        kshape=layout.kshape,
+        shape=layout.shape,
         dim=dim,
         xcell=xcell,
         shape_params=table[:, :shape_columns].copy(),
@@ -375,19 +498,29 @@ def _e25_17(value: float) -> str:
     return f"{mantissa}0{tail}".rjust(25)
 
 
-def _particle_table(assembly: Assembly) -> np.ndarray:
-    kshape = assembly.kshape
-    if kshape not in PARTICLE_FIELDS:
-        raise ValueError(f"kshape must be 1-5, got {kshape!r}")
-    n, dim = assembly.n, _DIM[kshape]
+def _particle_table(assembly: Assembly, layout: DFileLayout | None) -> np.ndarray:
+    """(n, P) particle numbers in file order: shape columns, centre, orientation."""
+    if layout is None:  # not OVAL's shape: the assembly's own columns
+        if not assembly.shape:
+            raise ValueError(f"the assembly names no shape (kshape {assembly.kshape!r} is not "
+                             "1-5 and Assembly.shape is empty); a D-file records one")  # fmt: skip
+        if not SHAPE_NAME.fullmatch(f"shape.{assembly.shape}"):
+            raise ValueError(f"shape {assembly.shape!r}: not a name a D-file can record (one "
+                             "word: letters, digits, _ or -, a letter first)")  # fmt: skip
+        dim = int(assembly.dim)
+    else:
+        dim = layout.dim
+    n = assembly.n
     shape = np.asarray(assembly.shape_params, dtype=float).reshape(n, -1)
     orient = np.asarray(assembly.orientations, dtype=float).reshape(n, -1)
     table = np.hstack([shape, np.asarray(assembly.positions, dtype=float)[:, :dim], orient])
-    if table.shape[1] != len(PARTICLE_FIELDS[kshape]):
+    if layout is not None and table.shape[1] != layout.columns:
         raise ValueError(
-            f"kshape {kshape} needs {len(PARTICLE_FIELDS[kshape])} numbers per particle "
-            f"({', '.join(PARTICLE_FIELDS[kshape])}), the assembly gives {table.shape[1]}"
+            f"kshape {layout.kshape} needs {layout.columns} numbers per particle "
+            f"({', '.join(layout.fields)}), the assembly gives {table.shape[1]}"
         )
+    if layout is None and shape.shape[1] < 1:
+        raise ValueError(f"shape.{assembly.shape}: the assembly has no shape column")
     return table
 
 
@@ -397,25 +530,32 @@ def format_dfile(assembly: Assembly) -> str:
     Numbers are written as 1pe25.17 (25 columns, 'E' exponents, as in the
     sample files); an assembly read by :func:`read_dfile` keeps the text of
     every number that has not changed, so a file read and written again is
-    reproduced byte for byte.
+    reproduced byte for byte. OVAL's shapes (``assembly.legacy``) get their
+    kshape on line 1; any other shape ``shape.<name>`` (its registered name,
+    ``assembly.shape``), β on line 4 when the assembly has one, and one
+    particle per line.
     """
-    kshape = assembly.kshape
-    table = _particle_table(assembly)
+    legacy = assembly.legacy
+    layout = _legacy_layout(assembly.kshape) if legacy else None
+    table = _particle_table(assembly, layout)
     xcell = np.asarray(assembly.xcell, dtype=float)
     header = [xcell[0, 0], xcell[1, 1], xcell[2, 2], xcell[0, 1], xcell[0, 2], xcell[1, 2]]
-    if kshape in _HAS_BETA:
+    splice = layout.splice_angle if legacy else assembly.beta is not None
+    if splice:
         if assembly.beta is None:
-            raise ValueError(f"kshape {kshape} needs the splice angle beta")
+            raise ValueError(f"kshape {assembly.kshape} needs the splice angle beta")
         header.append(float(assembly.beta))
     values = np.concatenate([np.asarray(header, dtype=float), table.ravel()])
     texts = _texts(assembly, values)
 
-    out = [f"{kshape:1d}", f"{assembly.n:6d}" + "".join(texts[0:3]), " " * 6 + "".join(texts[3:6])]
+    first = f"{assembly.kshape:1d}" if legacy else f"shape.{assembly.shape}"
+    out = [first, f"{assembly.n:6d}" + "".join(texts[0:3]), " " * 6 + "".join(texts[3:6])]
     start = 6
-    if kshape in _HAS_BETA:
+    if splice:
         out.append(texts[6])
         start = 7
-    width, per_line = table.shape[1], _PER_LINE[kshape]
+    width = table.shape[1]
+    per_line = _PER_LINE[assembly.kshape] if legacy else width
     for i in range(assembly.n):
         row = texts[start + i * width : start + (i + 1) * width]
         for k in range(0, width, per_line):

@@ -11,7 +11,7 @@ from pathlib import Path
 from oval_core.errors import InputError
 from oval_core.formats.dfile import format_dfile, read_dfile, write_dfile
 from oval_core.formats.runfile import GENERAL_LINES, read_runfile, write_runfile
-from oval_core.scene import IMODEL_PLUGINS, KSHAPE_PLUGINS, Scene
+from oval_core.scene import IMODEL_PLUGINS, KSHAPE_PLUGINS, Assembly, Scene
 
 __all__ = [
     "scene_from_legacy",
@@ -32,10 +32,23 @@ DEFAULT_WRITERS = ("afile", "bfile", "screen")
 ISTART_KINDS = {1: "D", 2: "E", 3: "C"}
 
 
-def default_plugins(kshape: int, imodel: int) -> dict:
-    """The plugins OVAL's own choices imply: shape from kshape, contact from imodel."""
+def default_plugins(shape, imodel: int) -> dict:
+    """The plugins OVAL's own choices imply: the shape the StartFile names
+    (``shape``: an :class:`Assembly`, its registered name, or OVAL's kshape
+    1–5), the contact model from imodel."""
+    file, kshape = None, shape
+    if isinstance(shape, Assembly):
+        name, file, kshape = shape.shape, shape.source or None, shape.kshape
+    elif isinstance(shape, str):
+        name = shape
+    else:
+        name = KSHAPE_PLUGINS.get(shape, "")
+    if not name:
+        raise InputError(f"kshape {kshape!r} names no shape: expected 1 (circle), 2 (oval), "
+                         "3 (ellipse), 4 (sphere), 5 (ovoid), or a file that names its shape "
+                         "plugin", file=file, field="kshape")  # fmt: skip
     return {
-        "shape": KSHAPE_PLUGINS[kshape],
+        "shape": name,
         "contact": IMODEL_PLUGINS[imodel],
         "boundary": DEFAULT_BOUNDARY,
         "control": DEFAULT_CONTROL,
@@ -87,7 +100,8 @@ def scene_from_legacy(runfile: str | Path, startfile: str | Path) -> Scene:
     """The scene of a RunFile and its D-file StartFile.
 
     The scene's ``name`` (the core of the output file names) is the
-    RunFile's file name. Plugins follow OVAL: the shape from ``kshape``,
+    RunFile's file name. Plugins follow OVAL: the shape the StartFile names
+    (its ``kshape``, or oval's ``shape.<name>``),
     the contact model from ``imodel``, periodic boundaries, the servo
     control and the A-, B-file and screen writers.
 
@@ -107,7 +121,7 @@ def scene_from_legacy(runfile: str | Path, startfile: str | Path) -> Scene:
         params=params,
         segments=segments,
         assembly=assembly,
-        plugins=default_plugins(assembly.kshape, params.imodel),
+        plugins=default_plugins(assembly, params.imodel),
         runfile=str(runfile),
         startfile=str(startfile),
         restart=restart,

@@ -77,6 +77,8 @@ def _atomic(path: Path, write) -> Path:
 
 def _write_assembly(group, assembly: Assembly) -> None:
     group.attrs["kshape"] = assembly.kshape
+    if assembly.shape:
+        group.attrs["shape"] = assembly.shape  # the registered name (any shape, OVAL's too)
     group.attrs["dim"] = assembly.dim
     group.attrs["source"] = str(assembly.source)
     if assembly.beta is not None:
@@ -87,9 +89,26 @@ def _write_assembly(group, assembly: Assembly) -> None:
     group["orientations"] = np.asarray(assembly.orientations, dtype=float)
 
 
-def _read_assembly(group, path) -> Assembly:
+def _shape_of(group, path, shape: str | None = None) -> str:
+    """The shape plugin an HDF5 start file's particles are of: its ``shape``
+    attribute (files written before it existed: OVAL's kshape 1–5), checked
+    to be installed, else InputError naming the plugin to install."""
+    from oval_core.formats.dfile import require_shape_plugin
+    from oval_core.scene import KSHAPE_PLUGINS
+
+    kshape = int(group.attrs["kshape"])
+    name = shape or str(group.attrs.get("shape", "") or "") or KSHAPE_PLUGINS.get(kshape, "")
+    if not name:
+        raise InputError(f"kshape {kshape} is none of OVAL's (1-5) and the file names no shape "
+                         "plugin", file=str(path), field="kshape")  # fmt: skip
+    require_shape_plugin(name, file=str(path))
+    return name
+
+
+def _read_assembly(group, path, shape: str | None = None) -> Assembly:
     return Assembly(
         kshape=int(group.attrs["kshape"]),
+        shape=_shape_of(group, path, shape),
         dim=int(group.attrs["dim"]),
         xcell=group["xcell"][()],
         shape_params=group["shape_params"][()],
@@ -215,9 +234,10 @@ def read_cfile(path) -> dict:
             scalars[name] = int(state.attrs[name]) if name in state.attrs else default
         source = {key[len("source_"):]: str(value) for key, value in h5.attrs.items()
                   if key.startswith("source_")}  # fmt: skip
+        shape = str(h5.attrs["shape"])  # the plugin the run used
         return {
-            "assembly": _read_assembly(h5["assembly"], path),
-            "shape": str(h5.attrs["shape"]),
+            "assembly": _read_assembly(h5["assembly"], path, shape),
+            "shape": shape,
             "contact": str(h5.attrs["contact"]),
             "arrays": arrays,
             "scalars": scalars,

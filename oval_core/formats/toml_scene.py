@@ -6,7 +6,7 @@ A scene file::
     startfile = "../startfiles/Dcircls_1002_2"   # a D-file, relative to this file
 
     [plugins]                             # every key optional
-    shape = "circle"                      # default: from the D-file's kshape
+    shape = "circle"                      # default: the StartFile's shape (kshape or name)
     contact = "linear"                    # default: from params.imodel
     boundary = "periodic"
     control = "servo"
@@ -275,7 +275,7 @@ def read_scene_toml(path: str | Path) -> Scene:
         raise reader.error(f"StartFile not found: {resolved}", "", "startfile")
     assembly, restart = read_startfile(resolved, params.istart, str(path),
                                        reader.where.line("params", "istart"))  # fmt: skip
-    plugins = default_plugins(assembly.kshape, params.imodel)
+    plugins = default_plugins(assembly, params.imodel)
     plugin_data = _table(reader, data, "plugins")
     reader.unknown("plugins", plugin_data, _PLUGIN_KEYS, "[plugins]")
     for key, value in plugin_data.items():
