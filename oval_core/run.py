@@ -972,9 +972,26 @@ class Run:
             spin = self.omega[:, 2] + self.torque[:, 2] * (0.5 * self.dt / self.inertia[:, 2])
             rotational = 0.5 * np.sum(self.inertia[:, 2] * spin**2)
         else:
-            spin = self.omega + self.torque * (0.5 * self.dt / self.inertia)
+            spin = self._body_frame(self.omega) + self._body_frame(self.torque) * (
+                0.5 * self.dt / self.inertia)  # fmt: skip
             rotational = 0.5 * np.sum(self.inertia * spin**2)
         acc[A_KIN] = 0.5 * np.sum(self.mass * np.sum(vel**2, axis=1)) + rotational
+
+    def _body_frame(self, vectors: np.ndarray) -> np.ndarray:
+        """World vectors (n, 3) as the components along each body's principal
+        axes, where the moments ``inertia`` hold: Rᵀv with R the orientation
+        (body → world), for a shape with its own (aspherical) integrator, so
+        ½ Σ I_k ω_k² is ½ ωᵀ R I Rᵀ ω. Disks and spheres (isotropic in the
+        plane or in space) get ``vectors`` itself: no cost, the same bits."""
+        if self.dim == 2 or self.shape.rotation in ("planar", "isotropic"):
+            return vectors
+        w, x, y, z = self.orient.T
+        rows = np.array([  # the rows of Rᵀ, R = R(q) as in the shape's integrator
+            [1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y + w * z), 2.0 * (x * z - w * y)],
+            [2.0 * (x * y - w * z), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z + w * x)],
+            [2.0 * (x * z + w * y), 2.0 * (y * z - w * x), 1.0 - 2.0 * (x * x + y * y)],
+        ])  # fmt: skip
+        return np.einsum("kjn,nj->nk", rows, vectors)
 
     def _output(self) -> None:
         self._snapshot()
@@ -1199,7 +1216,7 @@ class Run:
             # the kinetic energy the run starts with (rmsvel, or velocities a
             # caller set), for the energy balance and the runaway guard
             kinetic = 0.5 * np.sum(self.mass * np.sum(self.vel**2, axis=1))
-            kinetic += 0.5 * np.sum(self.inertia * self.omega**2)
+            kinetic += 0.5 * np.sum(self.inertia * self._body_frame(self.omega) ** 2)
             self.knrgy0 = float(kinetic) / self.V0
         resume = self.resume_point
         self._last_checkpoint = (time.perf_counter(), self.step_count)
