@@ -62,6 +62,100 @@ def apply_with(scene, selections) -> None:
                               "or writer plugins")  # fmt: skip
 
 
+def parse_param_value(text: str):
+    """A ``--param`` value as TOML reads it (``3e-5``, ``true``, ``"text"``,
+    ``[1, 2]``); a bare word that is no TOML value (``fast``) is a string."""
+    import re
+    import tomllib
+
+    raw = text.strip()
+    if "\n" in raw or "\r" in raw or not raw:
+        raise ValueError("expected a value after '='")
+    try:
+        return tomllib.loads(f"value = {raw}")["value"]
+    except tomllib.TOMLDecodeError:
+        if re.fullmatch(r"[A-Za-z_][A-Za-z0-9_.-]*", raw):
+            return raw
+        raise ValueError(f"expected a TOML value (3e-5, true, \"text\", [1, 2]), got {raw!r}")
+
+
+def _selected_plugins(scene) -> set[str]:
+    """The ``kind.name`` of every plugin a run of ``scene`` loads: its choices
+    with the run's defaults, the boundary its iflexc or nplatn implies, the
+    F- and G-file writers its imicro and iplot ask for."""
+    from oval_core.registry import find_plugins
+    from oval_core.scene import implied_boundary
+
+    plugins = scene.plugins
+    chosen = {"shape": plugins.get("shape"), "contact": plugins.get("contact", "linear"),
+              "boundary": plugins.get("boundary", "periodic"),
+              "control": plugins.get("control", "servo"), "body": plugins.get("body")}  # fmt: skip
+    if chosen["boundary"] == "periodic":
+        try:
+            implied = implied_boundary(scene)
+        except InputError:
+            implied = "periodic"  # the run itself says what is wrong
+        if f"boundary.{implied}" in find_plugins():
+            chosen["boundary"] = implied
+    writers = list(plugins.get("writers", ["afile", "bfile", "screen"]))
+    if any(segment.imicro for segment in scene.segments):
+        writers.append("ffiles")
+    if any(segment.iplot for segment in scene.segments):
+        writers.append("gfile")
+    selected = {f"{kind}.{name}" for kind, name in chosen.items() if name}
+    return selected | {f"writer.{name}" for name in writers}
+
+
+def apply_params(scene, settings) -> None:
+    """``--param kind.name.key=value``: set a parameter of a plugin the run
+    selects, in ``scene.plugin_params`` (as a TOML scene's
+    ``[plugin_params."kind.name"]`` does, and over it). The plugin must be
+    selected; a name the plugin does not declare (``declared_parameters``),
+    or a value outside what it allows, is refused naming the closest
+    spelling; a plugin that declares none checks its own parameters."""
+    import difflib
+    import math
+
+    from oval_core.registry import Registry
+
+    registry = Registry()
+    selected = _selected_plugins(scene) if settings else set()
+    for text in settings:
+        head, equals, raw = text.partition("=")
+        kind, _, rest = head.strip().partition(".")
+        name, _, key = rest.partition(".")
+        if not equals or not kind or not name or not key:
+            raise InputError(f"expected KIND.NAME.KEY=VALUE, e.g. "
+                             f"contact.linear_viscoelastic.zeta=0.3, got {text!r}",
+                             field="--param")  # fmt: skip
+        plugin = f"{kind}.{name}"
+        where = f"--param {head.strip()}"
+        try:
+            value = parse_param_value(raw)
+        except ValueError as exc:
+            raise InputError(str(exc), field=where) from None
+        if plugin not in registry.found:
+            close = difflib.get_close_matches(plugin, sorted(registry.found), n=1)
+            hint = f"; did you mean {close[0]}?" if close else "; 'oval plugins' lists them"
+            raise InputError(f"no plugin {plugin} is installed{hint}", field=where)
+        if plugin not in selected:
+            raise InputError(f"this run does not select {plugin} (it selects "
+                             f"{', '.join(sorted(selected))}); add --with {plugin}",
+                             field=where)  # fmt: skip
+        declared = getattr(registry.load(kind, name), "declared_parameters", None)
+        if declared:
+            if key not in declared:
+                close = difflib.get_close_matches(key, list(declared), n=1)
+                hint = f"did you mean {close[0]}? " if close else ""
+                raise InputError(f"{plugin} has no parameter {key!r}; {hint}it takes "
+                                 f"{', '.join(declared)}", field=where)  # fmt: skip
+            check, allowed = declared[key]
+            number = isinstance(value, int | float) and not isinstance(value, bool)
+            if not number or not math.isfinite(value) or not check(value):
+                raise InputError(f"expected {allowed}, got {raw.strip()!r}", field=where)
+        scene.plugin_params.setdefault(plugin, {})[key] = value
+
+
 @main.command("run")
 @click.argument("runfile", required=False)
 @click.argument("startfile", required=False)
@@ -69,6 +163,9 @@ def apply_with(scene, selections) -> None:
               help="Folder for the output files.")  # fmt: skip
 @click.option("--with", "with_plugins", multiple=True, metavar="KIND.NAME",
               help="Select a plugin (repeatable), e.g. --with contact.linear.")  # fmt: skip
+@click.option("--param", "param_values", multiple=True, metavar="KIND.NAME.KEY=VALUE",
+              help="Set a parameter of a selected plugin (repeatable; the value as in TOML), "
+                   "e.g. --param control.servo.gain=0.5.")  # fmt: skip
 @click.option("--overwrite", is_flag=True,
               help="Replace the output of an earlier run of the same name in --out.")  # fmt: skip
 @click.option("--resume", "resume", metavar="DIR|CFILE", default=None,
@@ -78,7 +175,8 @@ def apply_with(scene, selections) -> None:
               help="Write the restart file C<name>.checkpoint every N deformation steps, or "
                    "every N seconds/minutes/hours of wall-clock time.")  # fmt: skip
 @user_errors
-def run_command(runfile, startfile, out_dir, with_plugins, overwrite, resume, checkpoint) -> None:
+def run_command(runfile, startfile, out_dir, with_plugins, param_values, overwrite, resume,
+                checkpoint) -> None:  # fmt: skip
     """Run RUNFILE with STARTFILE (OVAL's legacy pair), or a TOML scene.
 
     With no arguments, asks for the names like OVAL does. With --resume DIR,
@@ -89,13 +187,14 @@ def run_command(runfile, startfile, out_dir, with_plugins, overwrite, resume, ch
 
     every = checkpoint_interval(checkpoint)
     if resume is not None:
-        if runfile or startfile or with_plugins:
+        if runfile or startfile or with_plugins or param_values:
             raise click.UsageError("--resume continues a run as it was: give no RUNFILE, "
-                                   "STARTFILE or --with")  # fmt: skip
+                                   "STARTFILE, --with or --param")  # fmt: skip
         scene, out_dir = resume_scene(resume)
     else:
         scene = load_scene(runfile, startfile)
         apply_with(scene, with_plugins)
+        apply_params(scene, param_values)
         guard_out_dir(scene, Path(out_dir), overwrite)
     summary = actions.run(scene, out=out_dir, checkpoint_every=every).summary
     if summary.get("stopped"):
@@ -259,13 +358,20 @@ def plugins_command() -> None:
 @click.argument("runfile")
 @click.argument("startfile")
 @click.option("-o", "--output", required=True, help="The TOML scene to write.")
+@click.option("--with", "with_plugins", multiple=True, metavar="KIND.NAME",
+              help="Select a plugin in the scene written (repeatable), as oval run's --with.")
 @user_errors
-def convert_command(runfile, startfile, output) -> None:
-    """Turn a legacy RunFile + StartFile pair into a TOML scene."""
+def convert_command(runfile, startfile, output, with_plugins) -> None:
+    """Turn a legacy RunFile + StartFile pair into a TOML scene.
+
+    The scene's shape is the one the StartFile names: its kshape, or the
+    shape.<name> line of a D-file of a plugin's shape.
+    """
     from oval_core.formats.legacy import scene_from_legacy
     from oval_core.formats.toml_scene import write_scene_toml
 
     scene = scene_from_legacy(runfile, startfile)
+    apply_with(scene, with_plugins)
     write_scene_toml(scene, output)
     click.echo(f"wrote {output}")
 
