@@ -132,6 +132,15 @@ class Ovoid(ShapePlugin):
     dfile_columns = 7
     orientation_columns = 2
     label = "Ovoid, 3D particles"
+    #: ``ixact`` (change log §22.8: "exactly integrating the kinetics of ovoid
+    #: particles"): no RunFile line holds it (§8 lists none), so a TOML scene
+    #: gives it as ``[plugin_params."shape.ovoid"] ixact = 1``. 1 is what oval
+    #: always does (rotation.py); 0, OVAL's inexact integration, is warned of
+    #: and ignored (:meth:`oval_run_start`)
+    declared_parameters = {
+        "ixact": (lambda value: value in (0, 1), "0 or 1: whether to integrate the ovoids' "
+                  "rotation exactly (oval always does)"),
+    }  # fmt: skip
 
     def validate(self, assembly) -> None:
         """0 < β < 90° (line 4), positive half-widths, ratios inside eq. (2)."""
@@ -216,6 +225,20 @@ class Ovoid(ShapePlugin):
     def fb_columns(self, data: ShapeData) -> np.ndarray:
         """Transverse half-width and axial/transverse ratio (§10.7.2 fields 1, 2)."""
         return np.column_stack([data.params[:, k.P_HALF_WIDTH], data.params[:, k.P_RATIO]])
+
+    @hookimpl(tryfirst=True)
+    def oval_run_start(self, run) -> None:
+        """Warn, before the screen prints the start summary, that ``ixact = 0``
+        is not acted on: oval has only the exact integrator (rotation.py)."""
+        if run.shape is not self:
+            return
+        ixact = run.scene.plugin_params.get("shape.ovoid", {}).get("ixact", 1)
+        if ixact == 0:
+            run.warnings.append(
+                'Warning: plugin_params."shape.ovoid".ixact = 0 asks for an inexact integration '
+                "of the ovoids' rotation, which oval reads but does not act on; it is ignored: "
+                "ovoids are always integrated exactly (rotate_ovoid, change log §22.8)."
+            )
 
     # ------------------------------------------------------- the sweep column
     @hookimpl(tryfirst=True)
