@@ -64,7 +64,7 @@ __all__ = [
 _LAZY_MODULES = {
     "oval_core.run": ["Run"],
     "oval_core.registry": ["Registry", "find_plugins"],
-    "oval_core.formats.dfile": ["read_dfile", "write_dfile", "format_dfile"],
+    "oval_core.formats.dfile": ["read_dfile", "write_dfile", "format_dfile", "check_dfile_shape"],
     "oval_core.formats.runfile": ["read_runfile", "write_runfile", "fortran_int",
                                   "fortran_real"],
     "oval_core.formats.legacy": ["scene_from_legacy", "read_startfile"],

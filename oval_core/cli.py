@@ -76,7 +76,8 @@ def parse_param_value(text: str):
     except tomllib.TOMLDecodeError:
         if re.fullmatch(r"[A-Za-z_][A-Za-z0-9_.-]*", raw):
             return raw
-        raise ValueError(f"expected a TOML value (3e-5, true, \"text\", [1, 2]), got {raw!r}")
+        expected = 'expected a TOML value (3e-5, true, "text", [1, 2])'
+        raise ValueError(f"{expected}, got {raw!r}") from None
 
 
 def _selected_plugins(scene) -> set[str]:
@@ -359,7 +360,7 @@ def plugins_command() -> None:
 @click.argument("startfile")
 @click.option("-o", "--output", required=True, help="The TOML scene to write.")
 @click.option("--with", "with_plugins", multiple=True, metavar="KIND.NAME",
-              help="Select a plugin in the scene written (repeatable), as oval run's --with.")
+              help="Select a plugin for the scene (repeatable), as in oval run.")  # fmt: skip
 @user_errors
 def convert_command(runfile, startfile, output, with_plugins) -> None:
     """Turn a legacy RunFile + StartFile pair into a TOML scene.
