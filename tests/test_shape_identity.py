@@ -63,13 +63,20 @@ class Token(ShapePlugin):
 plugin = Token()
 '''
 
-DTOKEN = """\
-shape.token
-     2  4.00000000000000000E+00  4.00000000000000000E+00  1.00000000000000000E+00
-        0.00000000000000000E+00  0.00000000000000000E+00  0.00000000000000000E+00
-  5.00000000000000000E-01  1.00000000000000000E+00  1.00000000000000000E+00  3.00000000000000000E+01
-  5.00000000000000000E-01  1.95000000000000000E+00  1.00000000000000000E+00  4.50000000000000000E+01
-"""
+
+def numbers(*values: float) -> str:
+    """Reals as oval writes them in D-files (1pe25.17)."""
+    return "".join(f"{value:.17E}".rjust(25) for value in values)
+
+
+def dfile_text(first: str, *particles: tuple) -> str:
+    """A D-file of a 4 × 4 cell: line 1 ``first``, then one particle per line."""
+    lines = [first, f"{len(particles):6d}" + numbers(4.0, 4.0, 1.0), " " * 6 + numbers(0, 0, 0)]
+    return "\n".join(lines + [numbers(*p) for p in particles]) + "\n"
+
+
+#: two tokens (radius, x1, x2, mark), just touching
+DTOKEN = dfile_text("shape.token", (0.5, 1.0, 1.0, 30.0), (0.5, 1.95, 1.0, 45.0))
 
 
 @pytest.fixture
@@ -169,13 +176,7 @@ def test_an_ovals_name_on_line_one_reads_as_its_kshape(tmp_path):
 
 # ------------------------------------------------------------------ legacy files unchanged
 
-ELLIPSES = """\
-3
-     2  4.00000000000000000E+00  4.00000000000000000E+00  1.00000000000000000E+00
-        0.00000000000000000E+00  0.00000000000000000E+00  0.00000000000000000E+00
-  5.00000000000000000E-01  5.00000000000000000E-01  1.00000000000000000E+00  1.00000000000000000E+00  3.00000000000000000E+01
-  5.00000000000000000E-01  7.50000000000000000E-01  2.50000000000000000E+00  1.00000000000000000E+00  4.50000000000000000E+01
-"""
+ELLIPSES = dfile_text("3", (0.5, 0.5, 1.0, 1.0, 30.0), (0.5, 0.75, 2.5, 1.0, 45.0))
 
 
 @pytest.mark.parametrize("name", ["Dcircls_1002_2", "Dovals_1002_1d", "Dsphere_1800",
