@@ -57,6 +57,52 @@ _BLOCK = re.compile(
 )
 
 
+_CACHE_UNSAVED: list[str] = []  # the reasons numba's cache could not be saved, once each
+_DEFERRED: list[str] = []  # warnings held while a compile notice is on the line
+_NOTICE_ON = threading.Event()
+
+
+def _warn(line: str) -> None:
+    if _NOTICE_ON.is_set():
+        _DEFERRED.append(line)
+    else:
+        sys.stderr.write(line + "\n")
+
+
+def _numba_cache_saves_never_fail() -> None:
+    """numba saves each function it compiles with ``cache=True`` to its cache
+    folder in the middle of the compile, and an OSError there (a full disk, a
+    quota, a folder made read-only) ran out of the compile and crashed the
+    run. Only the cache is lost when it cannot be written: the compiled code
+    is in memory already (numba adds the overload before it saves it, and
+    removes its half-written temporary file). So the save is guarded: one
+    line on stderr says the kernel will compile again next time."""
+    from numba.core import caching
+
+    if getattr(caching.Cache, "_oval_guarded", False):
+        return
+    save = caching.Cache.save_overload
+
+    def save_overload(self, sig, data):
+        try:
+            save(self, sig, data)
+        except OSError as exc:
+            reason = exc.strerror or str(exc)
+            if reason not in _CACHE_UNSAVED:
+                _CACHE_UNSAVED.append(reason)
+                folder = getattr(self, "_cache_path", None) or "numba's cache folder"
+                _warn(
+                    f"oval: warning: numba's cache could not be saved in {folder} ({reason}); "
+                    "the run goes on, and the kernel compiles again next time"
+                )
+
+    caching.Cache.save_overload = save_overload
+    caching.Cache._oval_guarded = True
+
+
+_numba_cache_saves_never_fail()
+
+
 def cache_dir() -> Path:
     """Where composed kernels live: ``$OVAL_CACHE_DIR`` or ``~/.cache/oval``."""
     root = os.environ.get("OVAL_CACHE_DIR")
@@ -228,12 +274,35 @@ def compose(plan: KernelPlan):
     path = folder / f"{name}.py"
     if not path.exists() or path.read_text(encoding="utf-8") != source:
         tmp = path.with_suffix(f".{os.getpid()}.tmp")
-        tmp.write_text(source, encoding="utf-8")
-        os.replace(tmp, path)  # atomic: a parallel run never sees half a file
+        try:
+            tmp.write_text(source, encoding="utf-8")
+            os.replace(tmp, path)  # atomic: a parallel run never sees half a file
+        except OSError as exc:  # a full disk: compile from memory, uncached
+            tmp.unlink(missing_ok=True)
+            return CheckedKernel(_module_in_memory(name, source, path, exc), plan, owners)
     if str(folder) not in sys.path:
         sys.path.append(str(folder))
     importlib.invalidate_caches()
     return CheckedKernel(importlib.import_module(name), plan, owners)
+
+
+def _module_in_memory(name: str, source: str, path: Path, exc: OSError):
+    """The composed kernel module made from its source text without a file
+    (the cache folder could not take it): numba cannot cache a function
+    without a source file, so ``cache=True`` is dropped; the kernel compiles
+    on every run until the folder has room again."""
+    import types
+
+    sys.stderr.write(
+        f"oval: warning: the kernel could not be written to {path.parent} "
+        f"({exc.strerror or exc}); it is compiled without numba's cache\n"
+    )
+    module = types.ModuleType(name)
+    module.__file__ = str(path)
+    text = source.replace("cache=True", "cache=False")
+    exec(compile(text, f"<oval kernel {name}>", "exec"), module.__dict__)
+    sys.modules[name] = module
+    return module
 
 
 #: the functions each stage module must define (docs/plugin-guide.md, stage contracts)
@@ -357,12 +426,16 @@ def compile_notice(stream=None):
         stream.flush()
 
     reporter = threading.Thread(target=tell, daemon=True)
+    _NOTICE_ON.set()
     reporter.start()
     try:
         yield
     finally:
         done.set()
         reporter.join()
+        _NOTICE_ON.clear()
+        while _DEFERRED:  # after the notice's line, not inside it
+            stream.write(_DEFERRED.pop(0) + "\n")
 
 
 class CheckedKernel:

@@ -221,6 +221,55 @@ def _exit_before_hdf5_teardown() -> None:
     os._exit(3)
 
 
+def _set_aside(path: Path) -> str:
+    """A write failed half-way, so the archive's metadata may point past its
+    end (h5py then opens it and fails on the first group it reads): it is
+    renamed, so that ``oval.read`` of the folder falls back to the B-file and
+    a resumed run starts a new archive. Says where it went."""
+    kept = path.with_name(path.name + ".incomplete")
+    try:
+        path.replace(kept)  # a rename needs no room on the disk
+    except OSError:
+        return "it may be unreadable"
+    return f"what it holds is kept as {kept.name}, which HDF5 may not open"
+
+
+def _is_hdf5_release(exc_type, tb, where: str = "") -> bool:
+    """An h5py object failing to release its id (a failed write left the
+    file unwritable), not an error of the run."""
+    import traceback
+
+    frames = traceback.extract_tb(tb) if tb is not None else []
+    return issubclass(exc_type, RuntimeError) and (
+        "ObjectID.__dealloc__" in where or any("h5py/_objects" in f.filename for f in frames)
+    )
+
+
+def _quiet_hdf5_teardown() -> None:
+    """After a failed write (a full disk), each h5py object that goes out of
+    use (a dataset, a group) fails to release its id, and Cython printed two
+    tracebacks for each ("Exception ignored in ... ObjectID.__dealloc__",
+    through sys.excepthook and sys.unraisablehook) around the run's one-line
+    message. Those, and only those, are left unsaid."""
+    import sys
+
+    if getattr(sys.unraisablehook, "_oval_hdf5", False):
+        return
+    unraisable_hook, except_hook = sys.unraisablehook, sys.excepthook
+
+    def unraisable(info) -> None:
+        where = f"{info.object!r} {info.err_msg or ''}"
+        if not _is_hdf5_release(info.exc_type, info.exc_traceback, where):
+            unraisable_hook(info)
+
+    def excepthook(exc_type, value, tb) -> None:
+        if not _is_hdf5_release(exc_type, tb):
+            except_hook(exc_type, value, tb)
+
+    unraisable._oval_hdf5 = True
+    sys.unraisablehook, sys.excepthook = unraisable, excepthook
+
+
 class HDF5Writer(WriterPlugin):
     """Writes the run archive ``<name>.h5`` (see the module docstring)."""
 
@@ -231,12 +280,13 @@ class HDF5Writer(WriterPlugin):
 
     @hookimpl
     def oval_run_start(self, run) -> None:
+        _quiet_hdf5_teardown()
         try:
             self._open[id(run)] = _Archive(run)
         except (OSError, RuntimeError) as exc:
             self._failed(run, exc)
 
-    def _failed(self, run, exc) -> None:
+    def _failed(self, run, exc, archive=None) -> None:
         """A write the HDF5 library could not make (a full disk, a quota):
         stop using the archive and stop the run with one line. The library
         is not asked to write again, which could crash the process."""
@@ -244,7 +294,7 @@ class HDF5Writer(WriterPlugin):
 
         from oval_core.api import SimulationError
 
-        archive = self._open.pop(id(run), None)
+        archive = self._open.pop(id(run), archive)
         # HDF5 retries the failed flush when the file object is freed, which
         # crashes the interpreter as it shuts down: keep the object, and end
         # the process, once its output is out, before that (with the exit
@@ -255,8 +305,8 @@ class HDF5Writer(WriterPlugin):
         reason = str(exc).split("(")[-1].split(",")[0] if "error message" not in str(exc) else (
             str(exc).split("error message = ")[-1].split(",")[0].strip("'"))  # fmt: skip
         raise SimulationError(f"{archive_path(run)}: the archive could not be written "
-                              f"({reason}) and may be unreadable; the A- and B-files keep every "
-                              "whole record") from None  # fmt: skip
+                              f"({reason}); {_set_aside(archive_path(run))}; the A- and B-files "
+                              "keep every whole record") from None  # fmt: skip
 
     @hookimpl
     def oval_output(self, run, record: dict) -> None:
@@ -283,7 +333,10 @@ class HDF5Writer(WriterPlugin):
     def oval_run_end(self, run, summary: dict) -> None:
         archive = self._open.pop(id(run), None)
         if archive is not None:
-            archive.close(summary)
+            try:
+                archive.close(summary)
+            except (OSError, RuntimeError) as exc:  # the disk filled at the last write
+                self._failed(run, exc, archive)
 
 
 def read_archive(path: str | Path, snapshots: bool = True) -> dict:
