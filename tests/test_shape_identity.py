@@ -17,7 +17,13 @@ from conftest import REPO, reference_startfile
 from oval_core.cli import main
 from oval_core.contracts import ShapePlugin
 from oval_core.errors import InputError, PluginError
-from oval_core.formats.dfile import check_dfile_shape, format_dfile, read_dfile, write_dfile
+from oval_core.formats.dfile import (
+    check_dfile_shape,
+    check_shape_matches,
+    format_dfile,
+    read_dfile,
+    write_dfile,
+)
 from oval_core.formats.legacy import scene_from_legacy
 from oval_core.formats.restart import read_cfile, read_efile, write_efile
 from oval_core.formats.runfile import read_runfile, write_runfile
@@ -312,3 +318,33 @@ def test_check_dfile_shape_refuses_what_a_dfile_cannot_hold(tmp_path, monkeypatc
     monkeypatch.setenv("OVAL_PLUGINS_PATH", str(tmp_path))
     with pytest.raises(InputError, match="shape.nothing, which no installed plugin provides"):
         check_dfile_shape("nothing")
+
+
+# ------------------------------------------------------------------ which plugin may run a file
+
+
+def test_a_named_file_runs_only_with_its_own_plugin(token):
+    from oval_core.registry import Registry
+
+    assembly = read_dfile(token)
+    check_shape_matches(assembly, Registry().load("shape", "token"))
+    other = _Bad()  # kshape 0 too, but not the file's shape
+    with pytest.raises(InputError) as caught:
+        check_shape_matches(assembly, other)
+    assert (caught.value.line, caught.value.field) == (1, "shape")
+    assert "the particles are of shape.token; this run selects shape.flat" in str(caught.value)
+
+
+def test_ovals_kshape_files_may_still_be_read_by_a_plugin_of_that_kshape(tmp_path):
+    from oval_plugins.shape_circle import Circle
+    from oval_plugins.shape_ellipse import plugin as ellipse
+
+    path = tmp_path / "Dellipses"
+    path.write_text(ELLIPSES)
+    assembly = read_dfile(path)
+    borrower = Circle()
+    borrower.name, borrower.kshape = "capsule", 3
+    check_shape_matches(assembly, borrower)  # as before shapes had names
+    check_shape_matches(assembly, ellipse)
+    with pytest.raises(InputError, match=r"kshape 3 \(ellipse\) does not match shape plugin"):
+        check_shape_matches(assembly, Circle())

@@ -44,7 +44,8 @@ from oval_core.formats.runfile import fortran_int, fortran_real
 from oval_core.scene import KSHAPE_PLUGINS, LEGACY_KSHAPES, Assembly
 
 __all__ = ["read_dfile", "write_dfile", "format_dfile", "PARTICLE_FIELDS", "check_dfile_shape",
-           "shape_layout", "require_shape_plugin", "SHAPE_NAME"]  # fmt: skip
+           "shape_layout", "require_shape_plugin", "check_shape_matches",
+           "SHAPE_NAME"]  # fmt: skip
 
 #: The fields of one particle, per kshape, in file order.
 PARTICLE_FIELDS: dict[int, tuple[str, ...]] = {
@@ -174,6 +175,25 @@ def check_dfile_shape(shape) -> DFileLayout:
         raise PluginError(f"shape {shape!r}: not a name a D-file can record (one word: "
                           "letters, digits, _ or -, a letter first)")  # fmt: skip
     return shape_layout(shape)
+
+
+def check_shape_matches(assembly: Assembly, shape) -> None:
+    """Refuse to run ``assembly`` with the shape plugin ``shape`` when its
+    file says otherwise: an assembly of OVAL's kshape needs a plugin of that
+    kshape (a plugin may read OVAL's columns, as before names existed); one
+    whose file names its shape (``shape.<name>``) needs that very plugin.
+    Raises InputError naming the file, line 1 and what it holds."""
+    name, kshape = str(getattr(shape, "name", "")), int(getattr(shape, "kshape", 0) or 0)
+    where = {"file": assembly.source or None, "line": 1}
+    if assembly.legacy:
+        if kshape != assembly.kshape:
+            raise InputError(f"kshape {assembly.kshape} ({assembly.shape}) does not match shape "
+                             f"plugin 'shape.{name}' (kshape {kshape})", field="kshape",
+                             **where)  # fmt: skip
+    elif name != assembly.shape:
+        raise InputError(f"the particles are of shape.{assembly.shape}; this run selects "
+                         f"shape.{name}, which cannot read them (select shape.{assembly.shape}, "
+                         "or leave the shape to the file)", field="shape", **where)  # fmt: skip
 
 
 # --------------------------------------------------------------------------- reading
