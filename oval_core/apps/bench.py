@@ -12,7 +12,7 @@ from __future__ import annotations
 import statistics
 import time
 
-from oval_core.api import KSHAPE_PLUGINS, RunParameters, Scene, Segment, read_dfile
+from oval_core.api import RunParameters, Scene, Segment, read_dfile
 
 
 def benchmark_scene(startfile: str, steps: int, lateral: str = "fixed") -> Scene:
@@ -37,7 +37,7 @@ def benchmark_scene(startfile: str, steps: int, lateral: str = "fixed") -> Scene
         segments=[segment],
         assembly=assembly,
         plugins={
-            "shape": KSHAPE_PLUGINS[assembly.kshape],
+            "shape": assembly.shape,
             "contact": "linear",
             "boundary": "periodic",
             "control": "servo",

@@ -75,11 +75,12 @@ are the checks every oval plugin of this kind passes.
 SHAPE_INIT = '''\
 """$key: $title, a shape plugin for oval.
 
-As generated it is a disk read from a circle D-file (kshape 1: radius, x1,
-x2), so that it runs and passes oval's conformance checks at once. Make it
-your shape: the D-file columns it reads (``kshape``, ``dfile_columns``,
-``build``), the mass properties (``build``), the geometry
-(``kernels.pair_contact``) and its outline for plots (``outline``).
+As generated it is a disk (columns radius, x1, x2), so that it runs and
+passes oval's conformance checks at once. Its D-files carry ``shape.$name``
+on line 1 (``oval pack --shape $name`` writes one). Make it your shape: the
+D-file columns it reads (``dfile_columns``, ``build``), the mass properties
+(``build``), the geometry (``kernels.pair_contact``) and its outline for
+plots (``outline``).
 """
 
 from __future__ import annotations
@@ -92,8 +93,9 @@ __version__ = "0.1.0"
 
 class Shape(ShapePlugin):
     name = "$name"
-    #: the D-file line-1 code whose columns this shape reads (1 circle ... 5 ovoid)
-    kshape = 1
+    #: 0: files name this shape (``shape.$name`` on a D-file's line 1); one of
+    #: OVAL's codes 1-5 only to read OVAL's own D-files of that kshape instead
+    kshape = 0
     dim = 2
     kernel_module = "$package.kernels"
     #: the rotation integrator: "planar" (2D) or "isotropic" (3D, isotropic inertia)
@@ -512,8 +514,9 @@ KINDS = {
     "shape": (
         "the D-file columns, mass properties, `pair_contact` geometry and outline (it "
         "starts as a disk)",
-        "Select it for a circle D-file: `oval run RUNFILE DFILE --with shape.$name`, "
-        'or `scene.use("shape.$name")`.',
+        "A D-file of it names it on line 1 (`shape.$name`; `oval pack --shape $name` "
+        "makes one) and `oval run RUNFILE DFILE` selects it; in Python "
+        '`scene.use("shape.$name")`.',
         {"$package/__init__.py": SHAPE_INIT, "$package/kernels.py": SHAPE_KERNELS,
          "tests/test_$name.py": SHAPE_TEST},
     ),

@@ -30,7 +30,6 @@ from pathlib import Path
 import numpy as np
 
 from oval_core.api import (
-    KSHAPE_PLUGINS,
     Assembly,
     InputError,
     RunParameters,
@@ -192,7 +191,7 @@ def make_scene(assembly: Assembly, segments, contact: str = "linear", **params) 
     values = dict(algori=1, kn=1.0, kratio=1.0, frict=0.5, sep=0.4, pcrit=(0.05, 0.05, 0.0),
                   rho=1.0, dt=0.0, iupdtm=200)  # fmt: skip
     values.update(params)
-    shape = KSHAPE_PLUGINS[assembly.kshape]
+    shape = assembly.shape
     return Scene(name="study", params=RunParameters(**values), segments=list(segments),
                  assembly=assembly,
                  plugins={"shape": shape, "contact": contact, "boundary": "periodic",

@@ -94,7 +94,8 @@ def assembly(plugin, shape_params, orientations=None, beta=None, positions=None)
         np.zeros((n, 0)) if orientations is None else np.asarray(orientations, float).reshape(n, -1)
     )
     return Assembly(
-        kshape=int(plugin.kshape),
+        kshape=int(plugin.kshape or 0),
+        shape=str(plugin.name),
         dim=int(plugin.dim),
         xcell=np.eye(3) * 100.0,
         shape_params=shape,

@@ -167,7 +167,8 @@ def run_with_writer(
 def _written(spec: WriterSpec, folder: Path) -> list[Path]:
     if spec.files:
         return sorted({p for pattern in spec.files for p in folder.glob(pattern)})
-    return sorted(p for p in folder.rglob("*") if p.is_file())
+    # the core's own lock file is no writer's output
+    return sorted(p for p in folder.rglob("*") if p.is_file() and p.name != ".oval-lock")
 
 
 def _leaves(data, prefix=""):
