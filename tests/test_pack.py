@@ -13,6 +13,8 @@ from click.testing import CliRunner
 from conftest import REPO
 
 from oval_core.apps.pack import (
+    VOID_RATIO_FRICTION,
+    VOID_RATIO_TOL,
     pack,
     pack_command,
     parse_aspect,
@@ -112,16 +114,44 @@ def test_target_pressure_is_held():
     assert report["chi1"] < 1e-3
 
 
-def test_target_void_ratio_is_met_exactly_and_relaxed():
-    _, report = pack("circle", 100, seed=2, target_void_ratio=0.16)
-    assert report["void_ratio"] == pytest.approx(0.16, abs=1e-9)
-    assert report["chi1"] < 1e-3 and report["contacts"] > 150
+@pytest.mark.parametrize("friction", [None, 0.3])
+def test_a_void_ratio_looser_than_frictionless_jamming_is_reached_with_small_overlaps(friction):
+    """Issue 18 item 9: e = 0.20 died on a false runaway alarm in an unjammed
+    frictionless gas, and with friction 0.3 ended at mean overlap / D50
+    9.2e-3 (the cell squeezed to the volume). Now the friction is lowered
+    under Table 5's small overlap until the void ratio is met."""
+    _, report = pack("circle", 400, seed=7, target_void_ratio=0.20, friction=friction)
+    assert report["void_ratio"] == pytest.approx(0.20, abs=VOID_RATIO_TOL)
+    assert report["overlap_d50"] == pytest.approx(3e-4, rel=0.1)  # Table 5's: 3.1e-4 / Dmv
+    assert report["max_overlap_d50"] < 5e-3
+    # lowered to let it pack denser, then put back so it stays there
+    start = VOID_RATIO_FRICTION if friction is None else friction
+    assert 0.0 < report["friction_lowered_to"] < report["friction"] == start
+    assert report["chi1_compaction"] < 1e-3 and report["coordination"] > 3.0
 
 
-def test_a_void_ratio_looser_than_jamming_gives_a_gas_and_says_so():
-    _, report = pack("circle", 60, seed=2, target_void_ratio=0.5)
-    assert report["void_ratio"] == pytest.approx(0.5, abs=1e-9)
-    assert report["contacts"] == 0 and "not jammed" in report["warnings"][0]
+@pytest.mark.parametrize(
+    "e, friction, words",
+    [
+        (0.15, None, "0.173 <= e <= 0.278"),  # denser than frictionless jamming
+        (0.40, None, "a larger --friction"),  # looser than random loose packing at 0.5
+        (0.20, 0.0, "0.173 <= e <= 0.193"),  # frictionless: jamming's void ratio only
+    ],
+)
+def test_an_unreachable_void_ratio_is_refused_before_compacting(e, friction, words):
+    progress = []
+    with pytest.raises(InputError, match="--target-void-ratio") as info:
+        pack("circle", 400, target_void_ratio=e, friction=friction, progress=progress.append)
+    assert words in str(info.value) and progress == []  # nothing was compacted
+
+
+def test_cli_refuses_an_unreachable_void_ratio_in_one_line(tmp_path):
+    command = [sys.executable, "-m", "oval_core.cli", "pack", "--shape", "circle", "-n", "400",
+               "--target-void-ratio", "0.5", "-o", str(tmp_path / "D")]  # fmt: skip
+    result = subprocess.run(command, capture_output=True, text=True, timeout=120)
+    assert result.returncode == 2, result.stderr
+    assert result.stderr.count("\n") == 1 and "out of reach" in result.stderr
+    assert "gas of solids fraction" not in result.stderr and not (tmp_path / "D").exists()
 
 
 def test_spheres():
@@ -140,15 +170,15 @@ def test_rotations_can_be_prevented_while_compacting():
 
 # ------------------------------------------------------------------ reproducible
 def test_same_seed_same_bytes_other_seed_other_arrangement():
-    a, _ = pack("circle", 50, seed=7, target_void_ratio=0.3)
-    b, _ = pack("circle", 50, seed=7, target_void_ratio=0.3)
-    c, _ = pack("circle", 50, seed=8, target_void_ratio=0.3)
+    a, _ = pack("circle", 50, seed=7, friction=0.5)
+    b, _ = pack("circle", 50, seed=7, friction=0.5)
+    c, _ = pack("circle", 50, seed=8, friction=0.5)
     assert format_dfile(a) == format_dfile(b)
     assert format_dfile(a) != format_dfile(c)
 
 
 def test_series_same_radii_different_arrangements():
-    members = series("circle", 60, 2, seed=5, target_void_ratio=0.3)
+    members = series("circle", 60, 2, seed=5, friction=0.5)
     assert [report["member"] for _, report in members] == [1, 2]
     (a, _), (b, _) = members
     assert np.array_equal(np.sort(a.shape_params[:, 0]), np.sort(b.shape_params[:, 0]))
@@ -157,11 +187,16 @@ def test_series_same_radii_different_arrangements():
 
 
 # ------------------------------------------------------------------ refused
-@pytest.mark.parametrize("e", [0.05, 1.5])
-def test_impossible_void_ratio_is_refused(e):
+@pytest.mark.parametrize("e, words", [(0.05, "e > 0.1"), (1.5, "out of reach")])
+def test_impossible_void_ratio_is_refused(e, words):
     with pytest.raises(InputError, match="--target-void-ratio") as info:
         pack("circle", 100, target_void_ratio=e)
-    assert "0.1 < e" in str(info.value) or "e > 0.1" in str(info.value)
+    assert words in str(info.value)
+
+
+def test_a_void_ratio_beyond_the_gas_is_refused_for_any_sizes():
+    with pytest.raises(InputError, match="the gas that pack compacts has"):
+        pack("circle", 100, sizes="uniform:0.5,1", target_void_ratio=1.5)
 
 
 def test_impossible_void_ratio_for_spheres():
@@ -257,16 +292,17 @@ def test_a_file_of_radii_with_the_sizes_kept(tmp_path):
     radii = 0.3 + 0.3 * rng.random(60)
     path = tmp_path / "radii.txt"
     path.write_text("\n".join(repr(float(r)) for r in radii))
-    assembly, report = pack("circle", 60, sizes=str(path), d50=None, target_void_ratio=0.4)
+    assembly, report = pack("circle", 60, sizes=str(path), d50=None, friction=0.5)
     assert np.array_equal(np.sort(assembly.shape_params[:, 0]), np.sort(radii))
     with pytest.raises(InputError, match="60 radii, but -n asks for 70"):
         pack("circle", 70, sizes=str(path))
 
 
 def test_dim_ratio_makes_an_oblong_cell():
-    assembly, _ = pack("circle", 100, seed=4, dim_ratio=(2, 1), target_void_ratio=0.3)
+    assembly, _ = pack("circle", 100, seed=4, dim_ratio=(2, 1), friction=0.5)
     sides = np.diag(assembly.xcell)[:2]
-    assert sides[0] / sides[1] == pytest.approx(2.0, rel=1e-9)
+    # each axis is held at the stress on its own, so the sides drift a little
+    assert sides[0] / sides[1] == pytest.approx(2.0, rel=0.02)
 
 
 def test_module_import_is_light():
@@ -285,14 +321,14 @@ def test_cli_writes_the_file_and_reports(tmp_path):
             "50",
             "--seed",
             "3",
-            "--target-void-ratio",
-            "0.3",
+            "--friction",
+            "0.5",
             "-o",
             str(out),
         ],
     )
     assert result.exit_code == 0, result.output
-    assert "void ratio            0.30000" in result.stdout
+    assert "void ratio            0.2" in result.stdout  # frictional packs jam loose
     assert "fast compression" in result.stderr  # progress: stage names
     assert read_dfile(out).n == 50
 
@@ -308,8 +344,8 @@ def test_cli_series_files(tmp_path):
             "50",
             "--series",
             "2",
-            "--target-void-ratio",
-            "0.3",
+            "--friction",
+            "0.5",
             "-o",
             str(out),
             "--quiet",
@@ -431,7 +467,7 @@ def test_third_party_shapes(tmp_path, monkeypatch):
     (tmp_path / "coin.py").write_text(textwrap.dedent(THIRD_PARTY))
     (tmp_path / "odd.py").write_text(textwrap.dedent(ODD))
     monkeypatch.setenv("OVAL_PLUGINS_PATH", str(tmp_path))
-    assembly, report = pack("coin", 60, seed=1, target_void_ratio=0.3)
+    assembly, report = pack("coin", 60, seed=1, friction=0.5)
     assert report["shape"] == "coin" and assembly.kshape == 1
     from oval_core.registry import Registry
 

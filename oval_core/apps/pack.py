@@ -92,6 +92,23 @@ FAST_FRACTION = {2: 0.78, 3: 0.58}
 FAST_FRACTION_FRICTIONAL = {2: 0.72, 3: 0.52}
 #: the densest void ratio a frictionless isotropic compaction can be asked for
 MIN_VOID_RATIO = {2: 0.10, 3: 0.35}
+#: a void-ratio target: the largest friction the compaction starts from
+#: (when --friction is not given), and how close to the target it must end
+VOID_RATIO_FRICTION = 0.5
+VOID_RATIO_TOL = 0.003
+#: the void ratio a compaction to mean overlap / D50 = 3e-4 ends at, against
+#: the friction it was made with, for pack's default sizes (and aspect
+#: ratios): from frictionless jamming (friction 0) to random loose packing
+#: at the friction; measured on 400 particles, seed 7 (docs/pack.md). A
+#: void-ratio target outside this range, widened by VOID_RATIO_MARGIN for
+#: the scatter between assemblies, is refused before anything is compacted.
+VOID_RATIO_RANGE = {
+    "circle": ((0.0, 0.1828), (0.3, 0.2407), (0.5, 0.2680)),
+    "oval": ((0.0, 0.1261), (0.3, 0.2284), (0.5, 0.2461)),
+    "ellipse": ((0.0, 0.1280), (0.3, 0.2232), (0.5, 0.2580)),
+    "sphere": ((0.0, 0.5362), (0.3, 0.6879), (0.5, 0.7629)),
+}
+VOID_RATIO_MARGIN = 0.01
 #: the default target: mean overlap / D50 (oval's shipped circles)
 DEFAULT_TARGET_OVERLAP = 3.0e-4
 #: the largest targets accepted (kn = 1): beyond them the overlaps exceed ~1 % of D50
@@ -841,43 +858,124 @@ def _compact_to_stress(
     return state
 
 
-def _compact_to_void_ratio(
-    st: _Stager, void_ratio: float, phi_gas: float, tol: float, max_relax_chunks: int = 20
-) -> dict:
-    """Stages 3–4 for a void-ratio target: the cell is compressed to exactly
-    that void ratio, then the assembly relaxes at that volume."""
+def _void_ratio(state) -> float:
+    return 1.0 / state["phi"] - 1.0
+
+
+def _hold_chunk(st: _Stager, target: _Target, state: dict, duration: float) -> dict:
+    """One stage at the stager's friction: the isotropic stress of ``target``
+    ramped from each axis's own stress (1000 time units) and held by the
+    servo for ``duration``."""
     dim = st.dim
-    phi_goal = 1.0 / (1.0 + void_ratio)
-    fast = FAST_FRACTION_FRICTIONAL if st.friction > 0.0 else FAST_FRACTION
-    state = _through_the_gas(st, phi_gas, min(phi_goal, fast[dim]), exact=True)
-    # slowly, in chunks of at most 1 % strain per axis, each followed by a
-    # relaxation; the last one ends on the goal (an integral number of steps)
-    rate = 2e-5
-    for _ in range(400):
-        stretch = (state["phi"] / phi_goal) ** (1.0 / dim)
-        if 1.0 - stretch < 1e-12:
-            break
-        strain = min(1.0 - stretch, 0.01)
-        steps = max(1, math.ceil(strain / rate))
-        state = st.stage(
-            [strain_segment(dim, -strain / steps, float(steps)), relax_segment(600)],
-            pcrit=(0.2, 0.2, 0.0),
-            label=f"compress {strain:.2e}",
-            agitate=True,
+    p_goal = target.goal_pressure(state)
+    segments = [
+        relax_segment(20),
+        stress_segment(dim, (-p_goal - state["stress"]) / 1000.0, 1000.0),
+    ]
+    if duration > 0.0:
+        segments.append(stress_segment(dim, 0.0, duration))
+    return st.stage(
+        segments,
+        pcrit=st.light,
+        servo={"gain": 0.02, "max_rate": 2e-5},
+        label=f"mu={st.friction:.4f} p={p_goal:.3e}",
+    )
+
+
+#: the length of one hold at a lowered friction (time units), and how many
+#: a friction gets before the next is tried
+FRICTION_HOLD = 10000.0
+FRICTION_HOLDS = 6
+
+
+def _compact_to_void_ratio(
+    st: _Stager, void_ratio: float, phi_gas: float, tol: float, e_tol: float
+) -> dict:
+    """Stages 3–4 for a void-ratio target, the way packing tools reach a
+    porosity (YADE's compaction with a friction lowered step by step):
+
+    1. compaction to Table 5's small overlap (:data:`DEFAULT_TARGET_OVERLAP`,
+       held as an isotropic stress) at the stager's starting friction, which
+       jams loose;
+    2. the friction halved, again and again, each held under the same stress
+       in chunks of :data:`FRICTION_HOLD`: with less friction the assembly
+       creeps into denser states, until the void ratio is within ``e_tol``
+       of the goal (or a friction stops creeping and the next is tried);
+    3. when the last chunk crept past the goal, it is run again from its
+       start for a bisected time, so the creep stops at the goal;
+    4. the starting friction is put back and the stress held until chi1 is
+       small: the creep stops where it is (the report's ``friction`` is the
+       starting one, ``friction_lowered_to`` the lowest).
+
+    Raises SimulationError when this assembly's own range misses the goal:
+    looser than it jams at the starting friction, or denser than it creeps
+    to without friction."""
+    target = _Target("overlap", DEFAULT_TARGET_OVERLAP)
+    state = _compact_to_stress(st, target, phi_gas, tol)
+    e = _void_ratio(state)
+    mu_start = st.friction
+    st.lowest_friction = mu_start
+    if e < void_ratio - e_tol:
+        raise SimulationError(
+            f"void ratio {void_ratio:g} is looser than this assembly jams at friction "
+            f"{mu_start:g} (e = {e:.4f} at mean overlap / D50 {state['overlap']:.2e}); "
+            "ask for a smaller --target-void-ratio or a larger --friction"
         )
-    # relax at fixed volume until chi1 is small; the quietest state is kept
-    light = st.light
-    best = (state["chi1"], st.assembly, state)
-    quiet = 0
-    for _ in range(max_relax_chunks):
-        state = st.stage([relax_segment(2000)], pcrit=light, label="relax (fixed volume)")
-        if state["chi1"] < best[0]:
-            best = (state["chi1"], st.assembly, state)
-        quiet = quiet + 1 if state["chi1"] < st.recipe.quiet * tol else 0
-        if state["contacts"] == 0 or state["chi1"] < 0.1 * tol or quiet >= 2:
+    if e <= void_ratio + e_tol:
+        return state
+    # lowered until just above the goal (the settling at the end packs a little)
+    aim = void_ratio + 0.3 * e_tol
+    mu, before = mu_start, (st.assembly, state)
+    while e > aim:
+        if mu == 0.0:
+            raise SimulationError(
+                f"void ratio {void_ratio:g} is denser than this assembly creeps to without "
+                f"friction (e = {e:.4f} at mean overlap / D50 {state['overlap']:.2e}); ask "
+                "for a larger --target-void-ratio, or for a denser pack a larger "
+                "--target-overlap instead"
+            )
+        mu = 0.5 * mu if mu > 0.01 else 0.0
+        st.friction = st.lowest_friction = mu
+        for _ in range(FRICTION_HOLDS):
+            before = (st.assembly, state)
+            previous = e
+            state = _hold_chunk(st, target, state, FRICTION_HOLD)
+            e = _void_ratio(state)
+            settled = state["chi1"] < st.recipe.quiet * tol and previous - e < 0.1 * e_tol
+            if e <= aim or settled:
+                break
+    if e < void_ratio - e_tol:
+        state = _stop_the_creep(st, target, before, void_ratio, e_tol)
+    # the starting friction back: the creep stops, the assembly settles
+    st.friction = mu_start
+    for _ in range(FRICTION_HOLDS):
+        state = _hold_chunk(st, target, state, FRICTION_HOLD)
+        if abs(target.error(state)) < 0.02 and state["chi1"] < st.recipe.quiet * tol:
             break
-    st.assembly = best[1]
-    return best[2]
+    return state
+
+
+def _stop_the_creep(st: _Stager, target: _Target, before, void_ratio: float, e_tol: float):
+    """The last hold crept past the goal: run it again from its start, for a
+    time bisected until the void ratio where it stops is just above the goal
+    (the settling at the starting friction that follows packs it a little
+    more)."""
+    assembly, start = before
+    aim = void_ratio + 0.3 * e_tol  # as _compact_to_void_ratio's
+    low, high = 0.0, FRICTION_HOLD
+    best = None
+    for _ in range(8):
+        duration = float(round(0.5 * (low + high)))
+        st.assembly = assembly
+        state = _hold_chunk(st, target, start, duration)
+        e = _void_ratio(state)
+        if best is None or abs(e - aim) < abs(_void_ratio(best[1]) - aim):
+            best = (st.assembly, state)
+        if abs(e - aim) <= 0.6 * e_tol:
+            break
+        low, high = (duration, high) if e > aim else (low, duration)
+    st.assembly = best[0]
+    return best[1]
 
 
 def wrap(assembly: Assembly, orientation_period: float | None = None) -> Assembly:
@@ -1031,6 +1129,60 @@ def _check_request(
         raise InputError(f"expected D50 > 0 (or none: sizes as given), got {d50:g}", field="--d50")
 
 
+def _start_friction(friction: float | None, target_void_ratio: float | None) -> float:
+    """The friction the compaction starts with: as given, else 0 for a stress
+    target and :data:`VOID_RATIO_FRICTION` for a void-ratio target (which is
+    reached by lowering it)."""
+    if friction is not None:
+        return friction
+    return 0.0 if target_void_ratio is None else VOID_RATIO_FRICTION
+
+
+def reachable_void_ratios(shape: str, friction: float) -> tuple[float, float] | None:
+    """(densest, loosest) void ratio a compaction of pack's default particles
+    of ``shape`` to Table 5's small overlap reaches with a friction lowered
+    from ``friction`` (:data:`VOID_RATIO_RANGE`, without the margin); the
+    loosest is ``inf`` beyond the frictions measured; None for a shape not
+    measured."""
+    table = VOID_RATIO_RANGE.get(shape)
+    if table is None:
+        return None
+    mus = [mu for mu, _ in table]
+    es = [e for _, e in table]
+    loosest = float(np.interp(friction, mus, es)) if friction <= mus[-1] else math.inf
+    return es[0], loosest
+
+
+def _check_void_ratio_range(shape: _Shape, target_void_ratio, friction, known: bool) -> None:
+    """Refuse, before anything is compacted, a void ratio the protocol cannot
+    reach for the particles asked for (where their range is measured)."""
+    if target_void_ratio is None or not known:
+        return
+    reach = reachable_void_ratios(shape.name, friction)
+    if reach is None:
+        return
+    lo, hi = reach[0] - VOID_RATIO_MARGIN, reach[1] + VOID_RATIO_MARGIN
+    if lo <= target_void_ratio <= hi:
+        return
+    if math.isinf(hi):
+        span = f"e >= {lo:.3f} (frictionless jamming and looser)"
+    else:
+        span = (
+            f"{lo:.3f} <= e <= {hi:.3f} (frictionless jamming to random loose packing "
+            f"at friction {friction:g})"
+        )
+    if target_void_ratio > hi:
+        hint = "a larger --friction, which jams looser"
+    else:
+        hint = "--target-overlap or --target-pressure for a denser pack with larger overlaps"
+    raise InputError(
+        f"void ratio {target_void_ratio:g} is out of reach for {shape.name} particles "
+        f"compacted to mean overlap / D50 {DEFAULT_TARGET_OVERLAP:g} with a friction lowered "
+        f"from {friction:g}: expected {span}; ask for a void ratio in that range or {hint}",
+        field="--target-void-ratio",
+    )
+
+
 def _as_sizes(sizes) -> SizeDistribution:
     if isinstance(sizes, SizeDistribution):
         return sizes
@@ -1119,9 +1271,11 @@ def _pack_drawn(
             recipe=RECIPES[family],
             fix_rotation=fix_rotation,
         )
+        friction_start = friction
         if target_void_ratio is not None:
             target = {"kind": "void_ratio", "value": float(target_void_ratio)}
-            state = _compact_to_void_ratio(st, target_void_ratio, phi_gas, chi1_tol)
+            state = _compact_to_void_ratio(st, target_void_ratio, phi_gas, chi1_tol, VOID_RATIO_TOL)
+            friction = st.friction  # the starting one, put back at the end
         else:
             kind, value = (
                 ("pressure", target_pressure)
@@ -1159,6 +1313,8 @@ def _pack_drawn(
         seed=seed,
         target=target,
         friction=friction,
+        friction_start=friction_start,
+        friction_lowered_to=getattr(st, "lowest_friction", friction),
         rmsvel=rmsvel,
         fix_rotation=fix_rotation,
         chi1_tol=chi1_tol,
@@ -1186,7 +1342,7 @@ def pack(
     target_void_ratio: float | None = None,
     target_pressure: float | None = None,
     target_overlap: float | None = None,
-    friction: float = 0.0,
+    friction: float | None = None,
     seed: int = 0,
     rmsvel: float = 0.0,
     chi1_tol: float = DEFAULT_CHI1_TOL,
@@ -1218,9 +1374,12 @@ def pack(
         (compressive) held by the stress servo; ``target_void_ratio``: the
         cell compressed to exactly that void ratio, then relaxed;
         ``target_overlap`` (the default, 3e-4): mean overlap / D50.
-    friction : float
-        Coefficient of friction during the compaction (0: frictionless, as
-        the manual's samples; > 0 gives looser assemblies).
+    friction : float or None
+        Coefficient of friction during the compaction (None or 0:
+        frictionless, as the manual's samples; > 0 gives looser assemblies).
+        With ``target_void_ratio`` the friction the compaction starts from
+        and lowers until the void ratio is met (None: 0.5), then puts back;
+        the report's ``friction_lowered_to`` is the lowest it went.
     fix_rotation : bool
         Prevent particle rotations while compacting (krotat = 1, §8.2.4):
         elongated particles then pack loosely, like circles.
@@ -1252,6 +1411,7 @@ def pack(
     aspect = _as_aspect(aspect)
     shape_ = _load_shape(shape, aspect, beta)
     dim_ratio = _as_dim_ratio(dim_ratio, shape_.dim)
+    friction = _start_friction(friction, target_void_ratio)
     _check_request(
         n,
         shape_.dim,
@@ -1262,6 +1422,10 @@ def pack(
         rmsvel,
         chi1_tol,
         d50,
+    )
+    default_particles = sizes.kind == "default" and aspect is None
+    _check_void_ratio_range(
+        shape_, target_void_ratio, friction, default_particles and not fix_rotation and not rmsvel
     )
     rng = np.random.default_rng(seed)
     radius, aspects = _draw(shape_, n, sizes, rng)
@@ -1324,12 +1488,13 @@ def series(
         target_void_ratio=None,
         target_pressure=None,
         target_overlap=None,
-        friction=0.0,
+        friction=None,
         rmsvel=0.0,
         chi1_tol=DEFAULT_CHI1_TOL,
         fix_rotation=False,
     )
     kw.update(options)
+    kw["friction"] = _start_friction(kw["friction"], kw["target_void_ratio"])
     _check_request(
         n,
         shape_.dim,
@@ -1340,6 +1505,12 @@ def series(
         kw["rmsvel"],
         kw["chi1_tol"],
         d50,
+    )
+    _check_void_ratio_range(
+        shape_,
+        kw["target_void_ratio"],
+        kw["friction"],
+        sizes.kind == "default" and aspect is None and not kw["fix_rotation"] and not kw["rmsvel"],
     )
     rng = np.random.default_rng(seed)
     radius, aspects = _draw(shape_, n, sizes, rng)
@@ -1484,10 +1655,11 @@ def format_report(path, report: dict) -> str:
 )
 @click.option(
     "--friction",
-    default=0.0,
-    show_default=True,
+    default=None,
     type=float,
-    help="Friction coefficient during the compaction (0: frictionless).",
+    help="Friction coefficient during the compaction [default 0: frictionless]; with "
+    "--target-void-ratio the friction the compaction starts from and lowers "
+    f"[default {VOID_RATIO_FRICTION:g}].",
 )
 @click.option(
     "--rmsvel",
