@@ -118,14 +118,11 @@ class Run:
             kind, _, name = key.partition(".")
             self._load(kind, name)
         assembly = scene.assembly
-        if self.shape.kshape != assembly.kshape:
-            raise InputError(
-                f"kshape {assembly.kshape} does not match shape plugin "
-                f"'shape.{self.shape.name}' (kshape {self.shape.kshape})",
-                file=assembly.source,
-                line=1,
-                field="kshape",
-            )
+        from oval_core.formats.dfile import check_shape_matches
+
+        # a file of OVAL's kshape runs with a plugin of that kshape, a file
+        # that names its shape only with that very plugin
+        check_shape_matches(assembly, self.shape)
         self.dim = self.shape.dim
         self.boundary.check(self)
         self.control.check(self)
@@ -1178,6 +1175,7 @@ class Run:
             shape_params=rows[:, :nshape].copy(),
             positions=pos,
             orientations=rows[:, nshape + npos :].copy(),
+            shape=self.shape.name,
             source=f"{self.scene.name} at time {self.acc[A_TIMER]:.6g}",
         )
 

@@ -348,3 +348,38 @@ def test_ovals_kshape_files_may_still_be_read_by_a_plugin_of_that_kshape(tmp_pat
     check_shape_matches(assembly, ellipse)
     with pytest.raises(InputError, match=r"kshape 3 \(ellipse\) does not match shape plugin"):
         check_shape_matches(assembly, Circle())
+
+
+def test_a_run_refuses_a_named_file_with_another_named_shape(token, tmp_path):
+    """Both shapes have no kshape: the file's name decides, not the number."""
+    folder = tmp_path / "plugins"
+    (folder / "shape_coin.py").write_text(
+        TOKEN.replace('"shape.token"', '"shape.coin"').replace('name = "token"', 'name = "coin"'))
+    result = CliRunner().invoke(main, ["run", str(runfile(tmp_path)), str(token), "--with",
+                                       "shape.coin", "--out", str(tmp_path / "out")])  # fmt: skip
+    assert result.exit_code == 2, result.output
+    assert "the particles are of shape.token; this run selects shape.coin" in result.output
+    assert not (tmp_path / "out" / "BTok").exists()
+
+
+def test_a_plugin_borrowing_a_kshape_writes_its_own_name_in_the_end_file(tmp_path, monkeypatch):
+    """A disk plugin reading OVAL's circle files (kshape 1) ends the run with a
+    D-file that names it, so the next run cannot fall back to shape.circle."""
+    folder = tmp_path / "plugins"
+    folder.mkdir()
+    (folder / "shape_coin.py").write_text(
+        TOKEN.replace('"shape.token"', '"shape.coin"').replace('name = "token"', 'name = "coin"')
+        .replace("    dfile_columns = 4\n    orientation_columns = 1\n"
+                 '    dfile_fields = ("radius", "x1", "x2", "mark")\n',
+                 "    kshape = 1\n    dfile_columns = 3\n    orientation_columns = 0\n")
+        .replace("np.radians(assembly.orientations[:, 0])", "0.0")
+        .replace(",\n                                np.degrees(orient[:, 0])", ""))  # fmt: skip
+    monkeypatch.setenv("OVAL_PLUGINS_PATH", str(folder))
+    start = tmp_path / "Dcoins"
+    start.write_text(dfile_text("1", (0.5, 1.0, 1.0), (0.5, 1.95, 1.0)))
+    result = CliRunner().invoke(main, ["run", str(runfile(tmp_path, iend=1)), str(start), "--with",
+                                       "shape.coin", "--out", str(tmp_path / "out")])  # fmt: skip
+    assert result.exit_code == 0, result.output
+    end = tmp_path / "out" / "DTok"
+    assert end.read_text().splitlines()[0] == "shape.coin"
+    assert read_dfile(end).shape == "coin"
