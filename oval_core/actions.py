@@ -143,7 +143,7 @@ def pack(
     target_void_ratio: float | None = None,
     target_pressure: float | None = None,
     target_overlap: float | None = None,
-    friction: float = 0.0,
+    friction: float | None = None,
     rmsvel: float = 0.0,
     chi1_tol: float | None = None,
     seed: int = 0,

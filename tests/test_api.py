@@ -266,6 +266,24 @@ def test_pack_is_the_command_s_implementation(tmp_path):
     assert len(series) == 2 and all(p.path is None for p in series)
 
 
+def test_pack_s_defaults_are_the_command_s():
+    """A default that differs sends the API down another path (a friction of 0
+    refused the void-ratio target the command reaches with its own default)."""
+    import inspect
+
+    from oval_core.apps.pack import DEFAULT_CHI1_TOL, pack_command
+
+    api = inspect.signature(oval.pack).parameters
+    shared = [p for p in pack_command.params if p.name in api and p.required is False]
+    assert {p.name for p in shared} >= {"friction", "rmsvel", "seed", "d50", "target_void_ratio"}
+    for option in shared:
+        given = api[option.name].default
+        # the API says None for "the command's default" where it names the constant
+        expected = DEFAULT_CHI1_TOL if option.name == "chi1_tol" and given is None else given
+        if option.name != "output":
+            assert option.default == expected, option.name
+
+
 def test_plot_is_the_command_s_implementation(api_run, tmp_path):
     gfile = api_run.gfiles[-1]
     svg = oval.plot(gfile, "contact_forc", out=tmp_path / "api", inorm="normal")

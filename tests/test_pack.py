@@ -479,3 +479,28 @@ def test_third_party_shapes(tmp_path, monkeypatch):
 def test_make_startfiles_is_a_thin_wrapper():
     text = (REPO / "samples" / "make_startfiles.py").read_text()
     assert "from oval_core.apps.pack import" in text and "njit" not in text
+
+
+def test_a_named_shape_is_packed_into_a_dfile_that_names_it(tmp_path, monkeypatch):
+    """A shape with no OVAL kshape: its pack is written with shape.<name> on
+    line 1, and a shape whose D-file cannot hold it is refused before any
+    compaction (its pack_columns never called)."""
+    named = textwrap.dedent(THIRD_PARTY).replace('"shape.coin"', '"shape.token"')
+    named = named.replace('name = "coin"', 'name = "token"').replace("kshape = 1", "kshape = 0")
+    (tmp_path / "token.py").write_text(named)
+    flat = named.replace('"shape.token"', '"shape.flat"').replace('name = "token"', 'name = "flat"')
+    (tmp_path / "flat.py").write_text(flat.replace("dfile_columns = 3", "dfile_columns = 2"))
+    monkeypatch.setenv("OVAL_PLUGINS_PATH", str(tmp_path))
+    assembly, report = pack("token", 60, seed=1, friction=0.5)
+    assert assembly.shape == "token" and report["shape"] == "token"
+    out = tmp_path / "Dtoken"
+    CliRunner().invoke(pack_command, ["--shape", "token", "-n", "60", "--seed", "1",
+                                      "--friction", "0.5", "-o", str(out)])  # fmt: skip
+    assert out.read_text().splitlines()[0] == "shape.token"
+    from oval_core.registry import Registry
+
+    assert read_dfile(out).shape == "token"
+    flat_plugin = Registry().load("shape", "flat")
+    with pytest.raises(PluginError, match="shape.flat: dfile_columns = 2 leaves no shape column"):
+        pack("flat", 60, friction=0.5)
+    assert flat_plugin.calls == 0

@@ -362,8 +362,10 @@ class _Shape:
 def _load_shape(name: str, aspect: AspectDistribution | None, beta: float | None) -> _Shape:
     from oval_core.api import Registry
 
+    from oval_core.api import check_dfile_shape
+
     plugin = Registry().load("shape", name)
-    kshape = int(getattr(plugin, "kshape", 0))
+    kshape = int(getattr(plugin, "kshape", 0) or 0)
     dim = int(getattr(plugin, "dim", 0))
     if dim not in (2, 3) or not callable(getattr(plugin, "build", None)):
         raise PluginError(f"shape plugin '{name}' does not declare dim 2 or 3 and build()")
@@ -372,6 +374,8 @@ def _load_shape(name: str, aspect: AspectDistribution | None, beta: float | None
             f"oval pack cannot make particles of shape '{name}' (kshape {kshape}): its plugin "
             "has no pack_columns(rng, mean_radius, aspect) -> (shape_params, orientations)"
         )
+    # the D-file must be writable before anything is compacted
+    check_dfile_shape(plugin)
     # None: the plugin does not say, and takes the aspect ratios as given
     elongated = getattr(plugin, "elongated", None)
     if aspect is not None and elongated is False:
@@ -410,6 +414,7 @@ def _particles(shape: _Shape, rng, mean_radius, aspect, d50: float | None):
     n = mean_radius.size
     empty = Assembly(
         kshape=shape.kshape,
+        shape=shape.plugin.name,
         dim=shape.dim,
         xcell=np.eye(3),
         shape_params=np.zeros((n, 1)),
