@@ -860,6 +860,14 @@ class Run:
             return 2.0 * math.sqrt(mean / math.pi)
         return (6.0 * mean / math.pi) ** (1.0 / 3.0)
 
+    def _energy_floor(self) -> float:
+        """The least kinetic energy the runaway guard takes for a runaway: every
+        particle moving 10⁻⁹ of the smallest radius per time step. Below it,
+        what grows is round-off in a gas that carries (next to) no energy;
+        a true instability grows past it within a few steps."""
+        speed = 1e-9 * float(self.fpar[F_RMIN]) / float(self.dt)
+        return 0.5 * float(np.sum(self.mass)) * speed * speed
+
     def d50(self) -> float:
         """Mass-median diameter (manual §12): half the mass lies in smaller particles."""
         order = np.argsort(self.radius)
@@ -1061,7 +1069,7 @@ class Run:
             self.segment_steps = None
         self._segment_start_step = self.step_count
         self.ipar[I_KROTAT] = segment.krotat
-        self.fpar[F_E0] = (self.pnrgy0 + self.knrgy0) * self.V0
+        self.fpar[F_E0] = (self.pnrgy0 + self.knrgy0) * self.V0 + self._energy_floor()
         self.cparams = np.ascontiguousarray(self.control.parameters(self), dtype=np.float64)
         held = self.ctrl_mask.any() and self.control.needs_stiffness
         self.ipar[I_STIFF] = 1 if held else 0

@@ -144,6 +144,22 @@ def test_too_fast_is_refused_with_a_restart_file(tmp_path):
     assert (tmp_path / "Ctest.emergency").exists()
 
 
+def test_a_gas_whose_energy_budget_round_off_has_eaten_is_no_runaway(tmp_path):
+    """A gas at rest but for round-off (particles drifting 10⁻¹² of a radius
+    per step) whose budget, the start's energy plus the boundary work, has
+    come to nothing: the guard waits for a kinetic energy that means motion
+    (oval pack's frictionless gas stopped here at p ≈ 1e-15, issue 18 item 9)."""
+    from oval_core.kernels.slots import A_WORK
+
+    a = disks([0.5, 0.5], [[3.0, 5.0], [7.0, 5.0]], [[20, 0], [0, 20]])
+    run = Run(scene(a, [fixed(50)], frict=0.0, rho=1.0), out_dir=tmp_path)
+    run.vel[0, 1] = 1e-12 * 0.5 / run.dt
+    run.vel[1, 1] = -run.vel[0, 1]
+    run.acc[A_WORK] = -0.5 * float(np.sum(run.mass * np.sum(run.vel**2, axis=1)))
+    run.run()
+    assert run.time > 49.0  # the whole segment ran
+
+
 def test_runaway_kinetic_energy_stops_the_run_with_a_restart_file(tmp_path):
     """An unstable step (stiffness raised 400× behind the time-step check): the
     kinetic energy soon exceeds all the energy the run was given, long before
