@@ -157,3 +157,22 @@ def test_imicro_and_iplot_write_f_and_g_files_without_extra_options(small_case):
     names = {p.name for p in (small_case / "m").iterdir()}
     assert {"Fa002Micro", "Fb002Micro", "Fc002Micro", "Fd002Micro", "G002Micro.h5"} <= names
     assert "Fa001Micro" not in names
+
+
+def test_the_readme_s_first_run_ends_with_its_accuracy_below_the_documented_level(tmp_path):
+    """The shipped LoadComp on the shipped 1000 circles, as the README runs it:
+    the end block gives wall time, throughput and the accuracy indicators, and
+    the energy balance closes below 1e-3 (issue 18 item 14's goal; it was
+    2.3e-3 before the slider's dissipation was counted by return mapping)."""
+    done = oval("run", LOADCOMP, REPO / "samples" / "startfiles" / "Dcircles_1000",
+                "--out", tmp_path / "out", cwd=tmp_path)  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    end = dict(line.split(" = ") for line in done.stdout.split("Run finished")[-1].splitlines()
+               if " = " in line)  # fmt: skip
+    end = {key.strip(): float(value) for key, value in end.items()}
+    assert end["Wall time (s)"] > 0 and end["Particle-steps per second"] > 0
+    assert end["Time steps"] == 80080
+    assert end["Energy balance residual (relative)"] < 1e-3
+    assert end["chi1"] < 1e-3 and end["psi (stress-control error)"] < 1e-4
+    assert (tmp_path / "out" / "BLoadComp").is_file()
+    assert (tmp_path / "out" / "ALoadComp.txt").is_file()
