@@ -73,6 +73,9 @@ SPAN_SLACK = 1e-10
 FAST_TRIES = 4
 SWEEP_CAP = 40  # torus–torus Newton sweeps before giving up on a start
 SWEEP_TOL = 1e-14  # a Newton step below this (radians) has converged
+# after a full Newton step below this (radians) the normal is left ~ its square
+# (1e-12) from the minimum, and g ~ its fourth power: stop there
+SWEEP_DONE = 1e-6
 MAX_STEP = 0.5  # radians: the longest Newton step on the sphere
 
 # pieces
@@ -154,18 +157,28 @@ def _tangent_basis(nx, ny, nz):
 
 
 @njit(cache=True, inline="always")
-def _tt_value(nx, ny, nz, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, xi, xj):
-    """The torus–torus piece of g, less the constant r_i + r_j."""
+def _tt_state(nx, ny, nz, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, xi, xj):
+    """The torus–torus piece of g less the constant r_i + r_j, f(n), with the
+    pieces a Newton sweep reuses: (f, c_i, c_j, s_i², s_j², s_i, s_j),
+    c = n·a and s = √(1 − c²) of each body."""
     ci = nx * aix + ny * aiy + nz * aiz
     cj = nx * ajx + ny * ajy + nz * ajz
-    return (xi * math.sqrt(max(0.0, 1.0 - ci * ci)) + xj * math.sqrt(max(0.0, 1.0 - cj * cj))
-            - (nx * bx + ny * by + nz * bz))  # fmt: skip
+    si2 = 1.0 - ci * ci
+    sj2 = 1.0 - cj * cj
+    si = math.sqrt(max(0.0, si2))
+    sj = math.sqrt(max(0.0, sj2))
+    return xi * si + xj * sj - (nx * bx + ny * by + nz * bz), ci, cj, si2, sj2, si, sj
 
 
 @njit(cache=True)
-def torus_torus(nx, ny, nz, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, xi, xj):
+def torus_torus(nx, ny, nz, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, xi, xj, floor, cbi, cbj):
     """Newton's method on the sphere for the torus–torus piece of g,
     f(n) = x_i √(1 − (n·a_i)²) + x_j √(1 − (n·a_j)²) − n·b, from n.
+
+    It stops early at an iterate inside both tori's spans (|n·a| ≤ cos β,
+    ``cbi``, ``cbj``) where f ≤ ``floor`` = −(r_torus,i + r_torus,j): there f
+    is g less r_i + r_j, so g ≤ 0 and n separates the bodies — nothing more
+    to find. A touching pair has g > 0 everywhere, so it never stops early.
 
     Gradient and Hessian in the tangent plane (e1, e2) at n: with the
     Euclidean G = −x_i c_i/s_i a_i − x_j c_j/s_j a_j − b and
@@ -173,17 +186,14 @@ def torus_torus(nx, ny, nz, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, xi, xj):
     (G·e_k) and Hessian e_kᵀ H e_l − (n·G) δ_kl. Where that Hessian is not
     positive definite the step is the gradient's, scaled by 1/|n·G|. The
     step is limited to ``MAX_STEP`` radians and halved (up to 30 times)
-    until f does not grow. Returns (nx, ny, nz, sweeps, converged)."""
-    value = _tt_value(nx, ny, nz, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, xi, xj)
+    until f does not grow. Returns (nx, ny, nz, f, sweeps, converged)."""
+    value, ci, cj, si2, sj2, si, sj = _tt_state(nx, ny, nz, bx, by, bz, aix, aiy, aiz,
+                                                ajx, ajy, ajz, xi, xj)  # fmt: skip
     for sweep in range(1, SWEEP_CAP + 1):
-        ci = nx * aix + ny * aiy + nz * aiz
-        cj = nx * ajx + ny * ajy + nz * ajz
-        si2 = 1.0 - ci * ci
-        sj2 = 1.0 - cj * cj
+        if value <= floor and abs(ci) <= cbi and abs(cj) <= cbj:
+            return nx, ny, nz, value, sweep - 1, True  # a separating normal (docstring)
         if si2 < 1e-16 or sj2 < 1e-16:
-            return nx, ny, nz, sweep, False  # on an axis: not a torus normal
-        si = math.sqrt(si2)
-        sj = math.sqrt(sj2)
+            return nx, ny, nz, value, sweep, False  # on an axis: not a torus normal
         ki = -xi * ci / si
         kj = -xj * cj / sj
         gx = ki * aix + kj * ajx - bx
@@ -216,14 +226,15 @@ def torus_torus(nx, ny, nz, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, xi, xj):
             v2 *= MAX_STEP / step
             step = MAX_STEP
         if step < SWEEP_TOL:
-            return nx, ny, nz, sweep, True
+            return nx, ny, nz, value, sweep, True
         for _ in range(30):
             tx = nx + v1 * e1x + v2 * e2x
             ty = ny + v1 * e1y + v2 * e2y
             tz = nz + v1 * e1z + v2 * e2z
             inv = 1.0 / math.sqrt(tx * tx + ty * ty + tz * tz)
             tx, ty, tz = tx * inv, ty * inv, tz * inv
-            trial = _tt_value(tx, ty, tz, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, xi, xj)
+            trial, tci, tcj, tsi2, tsj2, tsi, tsj = _tt_state(tx, ty, tz, bx, by, bz, aix, aiy, aiz,
+                                                              ajx, ajy, ajz, xi, xj)  # fmt: skip
             # a step whose gain is below round-off is taken (it converges)
             if trial <= value + 1e-15 * (abs(value) + abs(bx) + abs(by) + abs(bz)):
                 break
@@ -231,10 +242,11 @@ def torus_torus(nx, ny, nz, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, xi, xj):
             v2 *= 0.5
             step *= 0.5
         nx, ny, nz, value = tx, ty, tz, trial
-        if step < 1e-9:
-            # quadratic convergence: the next step would be below round-off
-            return nx, ny, nz, sweep, True
-    return nx, ny, nz, SWEEP_CAP, False
+        ci, cj, si2, sj2, si, sj = tci, tcj, tsi2, tsj2, tsi, tsj
+        if step < SWEEP_DONE:
+            # quadratic convergence: what is left of the error is ~ step²
+            return nx, ny, nz, value, sweep, True
+    return nx, ny, nz, value, SWEEP_CAP, False
 
 
 @njit(cache=True, inline="always")
@@ -303,9 +315,10 @@ def _solve(pi, pj, nx, ny, nz, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si, sj)
         pz = bz + pj * yj * ajz
         ok, mx, my, mz, g, _, _, _ = _cap_torus(px, py, pz, aix, aiy, aiz, xi, rti + rcj, 1.0)
     else:
-        mx, my, mz, sweeps, ok = torus_torus(nx, ny, nz, bx, by, bz,
-                                             aix, aiy, aiz, ajx, ajy, ajz, xi, xj)  # fmt: skip
-        g = rti + rtj + _tt_value(mx, my, mz, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, xi, xj)
+        mx, my, mz, value, sweeps, ok = torus_torus(nx, ny, nz, bx, by, bz, aix, aiy, aiz, ajx,
+                                                    ajy, ajz, xi, xj, -(rti + rtj), cbi,
+                                                    cbj)  # fmt: skip
+        g = rti + rtj + value
     qualifies = (ok and _in_piece(mx * aix + my * aiy + mz * aiz, pi, cbi)
                  and _in_piece(-(mx * ajx + my * ajy + mz * ajz), pj, cbj))  # fmt: skip
     return ok, mx, my, mz, g, sweeps, qualifies
@@ -450,6 +463,11 @@ def pair_contact(params, orient, i, j, bx, by, bz):
     """Ovoids i and j with centres ``b`` apart (j's periodic image): the
     contract's tuple (see the module's docstring), rcurv the equivalent
     radius 1/√(det K) of the two bodies' summed curvature tensors K."""
+    # most candidates are apart by their bounding spheres: answered here, small
+    # enough to be inlined into the step kernel, without the call to the solve
+    reach = params[i, P_BOUND] + params[j, P_BOUND]
+    if bx * bx + by * by + bz * bz >= reach * reach:
+        return _APART
     result, _sweeps, _kind, _capped = contact_with_sweeps(params, orient, i, j, bx, by, bz)
     return result
 

@@ -18,7 +18,7 @@ from oval_core.testing import (
     parametrize_with_checks,
     shape_poses,
 )
-from oval_plugins.shape_ovoid import axis_quaternion, plugin
+from oval_plugins.shape_ovoid import axis_quaternion, meridian, plugin
 from oval_plugins.shape_ovoid.kernels import contact_with_sweeps, pair_contact, sweep_statistics
 
 
@@ -197,3 +197,39 @@ def test_wall_contact_is_the_support_towards_the_wall():
             assert np.dot([ax, ay, az], n) == pytest.approx(-distance, abs=1e-12)
             if k == 2:
                 assert rcurv == pytest.approx(0.4, rel=1e-12)
+
+
+def test_torus_torus_stops_early_only_at_a_separating_normal():
+    """The early exit of ``torus_torus`` (an iterate inside both spans with
+    g ≤ 0) leaves the converged answer's verdict as it was: over random
+    pairs of tori near contact, a stop there means the full iteration (which
+    never lets g grow) also ends at g ≤ 0, and a pair whose full iteration
+    ends touching inside both spans never stops early: the same normal."""
+    from oval_plugins.shape_ovoid import kernels as k
+
+    rng = np.random.default_rng(11)
+    early = touching = 0
+    for _ in range(3000):
+        ratio = rng.uniform(0.65, 1.6, 2)
+        w = rng.uniform(0.4, 0.8, 2)
+        geo = meridian(w, ratio, 45.0)
+        a = rng.normal(size=(2, 3))
+        a /= np.linalg.norm(a, axis=1)[:, None]
+        u = rng.normal(size=3)
+        u /= np.linalg.norm(u)
+        b = u * rng.uniform(0.8, 1.05) * (w.sum() + geo["half_height"].sum()) / 2.0
+        floor = -(geo["r_torus"][0] + geo["r_torus"][1])
+        cos_beta = math.cos(math.radians(45.0))
+        args = (*u, *b, *a[0], *a[1], geo["x_torus"][0], geo["x_torus"][1])
+        fast = k.torus_torus(*args, floor, cos_beta, cos_beta)
+        full = k.torus_torus(*args, -math.inf, cos_beta, cos_beta)
+        g_full = full[3] - floor
+        in_spans = (abs(np.dot(full[:3], a[0])) <= cos_beta
+                    and abs(np.dot(full[:3], a[1])) <= cos_beta)  # fmt: skip
+        if fast[3] <= floor and fast[:3] != full[:3]:
+            early += 1
+            assert g_full <= 1e-12
+        elif full[5] and in_spans and g_full > 0.0:
+            touching += 1
+            assert fast[:3] == full[:3]
+    assert early > 100 and touching > 100
