@@ -51,11 +51,11 @@ from oval_core.errors import InputError, OvalError, PluginError, SimulationError
 from oval_core.hookspecs import hookimpl
 from oval_core.scene import COMPONENTS, IMODEL_PLUGINS, KSHAPE_PLUGINS, Assembly, RunParameters
 from oval_core.scene_api import Scene, Segment
-from oval_core.writer import WriterPlugin
+from oval_core.writer import WriterPlugin, whole_rows
 
 __all__ = [
     "__version__", "BodyForcePlugin", "BoundaryPlugin", "ContactPlugin", "ControlPlugin",
-    "ShapeData", "ShapePlugin", "WriterPlugin", "hookimpl", "OvalError", "InputError",
+    "ShapeData", "ShapePlugin", "WriterPlugin", "whole_rows", "hookimpl", "OvalError", "InputError",
     "PluginError", "SimulationError", "user_errors", "COMPONENTS", "IMODEL_PLUGINS",
     "KSHAPE_PLUGINS", "Assembly", "RunParameters", "Scene", "Segment",
 ]  # fmt: skip

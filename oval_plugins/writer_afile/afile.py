@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from oval_core.api import WriterPlugin, hookimpl
+from oval_core.api import WriterPlugin, hookimpl, whole_rows
 from oval_core.api import __version__ as oval_version
 
 #: The keys of the header block, in order.
@@ -212,33 +212,6 @@ class AFileWriter(WriterPlugin):
         if entry[2] is None:  # no record came: still leave a complete table head
             self._write_labels(entry, None)
         entry[0].close()
-
-
-def whole_rows(handle, text: str, record: dict) -> None:
-    """Write ``text`` (whole rows) and flush it, or, when the disk is full or
-    the file cannot grow, cut the file back to the rows before and stop the
-    run: a file never ends in half a row its reader cannot read."""
-    import os
-
-    from oval_core.api import SimulationError
-
-    fd = handle.fileno()
-    size = os.lseek(fd, 0, os.SEEK_END)
-    data = memoryview(text.encode("utf-8"))
-    try:
-        handle.flush()  # what the text layer holds goes first (the head, the labels)
-        size = os.lseek(fd, 0, os.SEEK_END)
-        while data:  # straight to the file: nothing is left in a buffer to
-            data = data[os.write(fd, data) :]  # come out half later
-    except OSError as exc:
-        try:
-            os.ftruncate(fd, size)
-        except OSError:
-            pass
-        raise SimulationError(
-            f"{handle.name}: {exc.strerror or exc}; the file keeps every whole record "
-            f"before time {record.get('timer', 0.0):.6g}"
-        ) from None
 
 
 def keep_lines(path: Path, count: int) -> list[str]:

@@ -27,7 +27,7 @@ from typing import IO
 import fortranformat as ff
 import numpy as np
 
-from oval_core.api import WriterPlugin, hookimpl
+from oval_core.api import WriterPlugin, hookimpl, whole_rows
 from oval_core.api import __version__ as oval_version
 
 FORMAT_2D = 2
@@ -250,33 +250,6 @@ class BFileWriter(WriterPlugin):
         entry = self._files.pop(id(run), None)
         if entry is not None:
             entry[0].close()
-
-
-def whole_rows(handle, text: str, record: dict) -> None:
-    """Write one record's lines and flush them, or, when the disk is full or
-    the file cannot grow, cut the file back to the records before and stop
-    the run: a B-file never ends in part of a record."""
-    import os
-
-    from oval_core.api import SimulationError
-
-    fd = handle.fileno()
-    size = os.lseek(fd, 0, os.SEEK_END)
-    data = memoryview(text.encode("utf-8"))
-    try:
-        handle.flush()  # what the text layer holds goes first (the head, the labels)
-        size = os.lseek(fd, 0, os.SEEK_END)
-        while data:  # straight to the file: nothing is left in a buffer to
-            data = data[os.write(fd, data) :]  # come out half later
-    except OSError as exc:
-        try:
-            os.ftruncate(fd, size)
-        except OSError:
-            pass
-        raise SimulationError(
-            f"{handle.name}: {exc.strerror or exc}; the file keeps every whole record "
-            f"before time {record.get('timer', 0.0):.6g}"
-        ) from None
 
 
 # ---------------------------------------------------------------- reading
