@@ -22,42 +22,23 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from oval_core.api import WriterPlugin, hookimpl, read_snapshot, snapshot, write_snapshot
+from oval_core.api import (
+    MACRO_FIELDS,
+    WriterPlugin,
+    hookimpl,
+    read_snapshot,
+    snapshot,
+    write_snapshot,
+)
 from oval_core.api import __version__ as oval_version
 
 ARCHIVE_FORMAT = "oval-archive"
 ARCHIVE_VERSION = 1
 CHUNK = 256
 
-#: description and units of the record keys (units: of the RunFile's inputs;
-#: "stress" is force per length in 2D (unit thickness), per area in 3D)
-DESCRIPTIONS = {
-    "iout": ("output record number, from 0", "1"),
-    "timer": ("simulated time", "time"),
-    "istep": ("segment of the deformation-stress path, from 1", "1"),
-    "defout": ("F - I (strain as in the A- and B-files; shears are F12 ...)", "1"),
-    "F": ("deformation gradient from the start of the run, upper triangular", "1"),
-    "stress": ("average Cauchy stress, compression negative", "stress"),
-    "knrgy": ("kinetic energy per initial volume", "energy/volume"),
-    "pnrgy": ("elastic contact energy per initial volume", "energy/volume"),
-    "ntacts": ("number of contacts", "1"),
-    "chi1": ("mean unbalanced force / mean contact force", "1"),
-    "chi2": ("mean unbalanced moment / (mean contact force x mean radius)", "1"),
-    "chi3": ("contact-damping force / mean contact force", "1"),
-    "chi4": ("body-damping force / mean contact force", "1"),
-    "psi": ("stress-control deviation / mean stress", "1"),
-    "viscbt": ("cumulative body-damping dissipation per initial volume", "energy/volume"),
-    "viscct": ("cumulative contact-damping dissipation per initial volume", "energy/volume"),
-    "slidet": ("cumulative frictional dissipation per initial volume", "energy/volume"),
-    "work1t": ("cumulative boundary work per initial volume", "energy/volume"),
-    "xloops": ("mean servo loops per step", "1"),
-    "nupd": ("neighbour-list rebuilds so far", "1"),
-    "ipt2": ("candidate pairs in the neighbour list", "1"),
-    "sweep": ("mean ovoid contact sweeps (0 for other shapes)", "1"),
-    "nslide": ("number of sliding contacts", "1"),
-    "step_count": ("deformation steps taken so far", "1"),
-    "energy_residual": ("relative residual of the energy balance", "1"),
-}
+#: description and units of the record keys: the Result's own table, so an
+#: archive and ``oval.read`` say the same of each quantity
+DESCRIPTIONS = MACRO_FIELDS
 
 
 def archive_path(run) -> Path:
