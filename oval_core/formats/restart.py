@@ -46,8 +46,13 @@ STATE_SCALARS = ("n_candidates", "nupd", "iout", "step_count", "V0", "pnrgy0", "
 #: Files written before these existed read them as "at a segment end".
 RESUME_SCALARS = {"since_output": 0, "segment_complete": 1, "resumable": 1}
 #: arrays a C-file carries beside STATE_ARRAYS (the control plugin's
-#: parameters); older files lack them
-OPTIONAL_ARRAYS = ("cparams",)
+#: parameters, the reference cell, which rigid walls may have widened when the
+#: run started); older files lack them
+OPTIONAL_ARRAYS = ("cparams", "H0")
+#: the rigid walls' state (``run.walls``): the planes, each particle-wall
+#: entry's tangential history and contact flag, each wall's force and the
+#: moments' stress; stored as ``walls_<name>``, empty (w = 0) for a periodic run
+WALL_ARRAYS = ("plane", "hist", "flag", "force", "work_stress")
 
 
 def _atomic(path: Path, write) -> Path:
@@ -142,10 +147,12 @@ def capture(run, resumable: bool = True) -> dict:
     for name, default in RESUME_SCALARS.items():
         scalars[name] = int(getattr(run, name, default))
     scalars["resumable"] = int(resumable)
-    return {
-        "arrays": {name: np.array(getattr(run, name), copy=True) for name in names},
-        "scalars": scalars,
-    }
+    arrays = {name: np.array(getattr(run, name), copy=True) for name in names}
+    walls = getattr(run, "walls", None)
+    if walls is not None:
+        arrays.update({f"walls_{name}": np.array(getattr(walls, name), copy=True)
+                       for name in WALL_ARRAYS})  # fmt: skip
+    return {"arrays": arrays, "scalars": scalars}
 
 
 def _source(run) -> dict:
@@ -229,6 +236,8 @@ def read_cfile(path) -> dict:
         state = h5["state"]
         arrays = {name: state[name][()] for name in STATE_ARRAYS}
         arrays.update({name: state[name][()] for name in OPTIONAL_ARRAYS if name in state})
+        arrays.update({f"walls_{name}": state[f"walls_{name}"][()] for name in WALL_ARRAYS
+                       if f"walls_{name}" in state})  # fmt: skip
         scalars = {name: state.attrs[name].item() for name in STATE_SCALARS}
         for name, default in RESUME_SCALARS.items():
             scalars[name] = int(state.attrs[name]) if name in state.attrs else default
@@ -245,6 +254,37 @@ def read_cfile(path) -> dict:
             "path": str(path),
             "resume": False,
         }
+
+
+def _restore_walls(run, restart: dict) -> dict:
+    """Put the C-file's wall state into ``run.walls`` and return the other
+    arrays. The walls are made once, when a run starts (docs/boundaries.md),
+    so the C-file's run and this one have the same walls: a C-file without
+    them (a periodic run's, or one written before they were kept) cannot
+    continue a walled run, nor a walled run's C-file a periodic one."""
+    arrays = {name: value for name, value in restart["arrays"].items()
+              if not name.startswith("walls_")}  # fmt: skip
+    saved = {name[len("walls_"):]: value for name, value in restart["arrays"].items()
+             if name.startswith("walls_")}  # fmt: skip
+    walls = run.walls
+    here = walls.plane.shape[0]
+    there = saved["plane"].shape[0] if "plane" in saved else 0
+    if here != there:
+        raise InputError(
+            f"the C-file was written by a run with {there} rigid wall(s), this run has {here}: "
+            "walls are made when a run starts, so a restart keeps them; to put walls into (or "
+            "take them out of) that state, end its run with iend = 2 and start from the "
+            "E-file (istart = 2)", file=restart["path"], field="istart",
+        )  # fmt: skip
+    if here:
+        for name in WALL_ARRAYS:
+            value = saved[name]
+            target = getattr(walls, name)
+            if value.shape != target.shape:
+                raise InputError(f"the C-file's walls_{name} is {value.shape}, this run's "
+                                 f"{target.shape}", file=restart["path"])  # fmt: skip
+            target[...] = value  # in place: the kernel state holds these arrays
+    return arrays
 
 
 def restore(run, restart: dict) -> None:
@@ -270,6 +310,7 @@ def restore(run, restart: dict) -> None:
             f"contact.{run.contact.name}",
             file=restart["path"],
         )
+    arrays = _restore_walls(run, restart)
     resume = bool(restart.get("resume"))
     for name, value in arrays.items():
         if resume:
