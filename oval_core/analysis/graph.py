@@ -414,6 +414,8 @@ class Graph:
 
     def hv_rows(self) -> np.ndarray:
         """(n,) the Fb-file's ``hv``: 1-based contact row, 0 for a particle not in the graph."""
+        if self.rows.size == 0:  # no framework wraps the cell (walls, a loose gas)
+            return np.zeros(self.hv.shape, dtype=np.int64)
         return np.where(self.hv >= 0, self.rows[np.maximum(self.hv, 0)] + 1, 0)
 
     def hf_rows(self) -> np.ndarray:

@@ -32,8 +32,10 @@ def snapshot(run, *, graph: bool = True) -> dict:
     Groups: ``particles``, ``contacts`` (the :func:`contact_table` plus the
     model history ``hist``), ``cell``, ``record`` (the macro record of
     :meth:`~oval_core.run.Run.macro`, its ``extra`` a sub-group), ``energy``
-    (the cumulative totals), ``fabric`` and, in 2D with ``graph``, ``graph``
-    (the :class:`Graph` arrays). The key ``attrs`` of any dict holds its
+    (the cumulative totals), ``fabric``, in 2D with ``graph``, ``graph``
+    (the :class:`Graph` arrays) and, with rigid walls, ``walls`` (their
+    planes and forces and every particle-wall contact: the boundary
+    plugin's ``wall_snapshot``). The key ``attrs`` of any dict holds its
     scalar attributes. docs/micro.md documents every array.
     """
     import oval_core
@@ -123,6 +125,10 @@ def snapshot(run, *, graph: bool = True) -> dict:
         "energy": energy,
         "fabric": fabric_group,
     }
+    walls = getattr(run, "walls", None)
+    if walls is not None and walls.plane.shape[0] and hasattr(run.boundary, "wall_snapshot"):
+        # rigid walls (docs/boundaries.md); a periodic run's snapshot has no such group
+        snap["walls"] = run.boundary.wall_snapshot(run)
     if run.dim == 2 and graph:
         g = particle_graph(run, cell=H)
         arrays = g.to_arrays()

@@ -144,6 +144,94 @@ class RigidFlat(BoundaryPlugin):
             columns[f"{name}_stress"] = float(-(walls.force[k] @ inward) / area)
         return columns
 
+    def wall_names(self, run) -> list[str]:
+        """Each wall's name, in the order of ``run.walls`` (``x2lo``: the x2
+        face through the origin, ``x2hi`` the opposite one)."""
+        return [f"x{axis + 1}{'lo' if side == 0 else 'hi'}"
+                for axis in self.axes(run) for side in (0, 1)]  # fmt: skip
+
+    def wall_snapshot(self, run) -> dict:
+        """The walls of the present state, for output (F-, G-files, archive,
+        plots): ``attrs["names"]`` (the :meth:`wall_names`, comma-separated),
+        ``plane`` (w, 6) each wall's point and unit normal into the assembly,
+        ``force`` (w, 3) the force each exerts on the particles, and
+        ``contacts``, every particle-wall contact: ``particle`` (m,) and ``wall`` (m,) 0-based,
+        ``arm`` (m, 3) from the centre to the contact point on the wall,
+        ``normal`` (m, 3) the wall's unit normal into the assembly, ``fn``
+        (m,) the normal force (positive: the wall pushes), ``ft`` (m, 3) the
+        tangential force on the particle, ``sliding`` (m,) bool.
+
+        The kernel keeps per wall only the total force, so each wall's
+        contacts are evaluated as the output snapshot evaluates the state
+        (forces at the present positions, on copies: the run is unchanged),
+        once with that wall alone and once with none; a particle's force
+        from the wall is the difference (exact to the round-off of its
+        other forces). The geometry is the shape's ``wall_contact``."""
+        walls = run.walls
+        nwall = walls.plane.shape[0]
+        planes, forces = np.zeros((nwall, 6)), np.zeros((nwall, 3))
+        table = {"particle": np.zeros(0, dtype=np.int64), "wall": np.zeros(0, dtype=np.int64),
+                 "arm": np.zeros((0, 3)), "normal": np.zeros((0, 3)), "fn": np.zeros(0),
+                 "ft": np.zeros((0, 3)), "sliding": np.zeros(0, dtype=bool)}  # fmt: skip
+        snap = {"attrs": {"names": ",".join(self.wall_names(run)) if nwall else ""},
+                "plane": planes, "force": forces, "contacts": table}  # fmt: skip
+        if nwall == 0:
+            return snap
+        wall_contact = importlib.import_module(run.shape.kernel_module).wall_contact
+        width = walls.hist.shape[1]
+        alone = self._evaluated(run, np.array([0.0]), walls._replace(
+            plane=np.zeros((0, 6)), hist=np.zeros((0, width)), flag=np.zeros(0, dtype=np.int8),
+            force=np.zeros((0, 3))))  # fmt: skip
+        bparams = np.asarray(run.bparams, dtype=np.float64)
+        rows = {name: [] for name in table}
+        for k in range(nwall):
+            one = walls._replace(plane=np.zeros((1, 6)), hist=walls.hist[k::nwall].copy(),
+                                 flag=walls.flag[k::nwall].copy(), force=np.zeros((1, 3)),
+                                 work_stress=np.zeros((3, 3)))  # fmt: skip
+            sub = np.array([1.0, bparams[1 + 2 * k], bparams[2 + 2 * k]])
+            force = self._evaluated(run, sub, one) - alone
+            planes[k], forces[k] = one.plane[0], one.force[0]
+            point, normal = one.plane[0, :3], one.plane[0, 3:]
+            distance = (run.pos - point) @ normal
+            for i in np.flatnonzero(distance < run.bound_r):
+                touching, _, ax, ay, az, _ = wall_contact(
+                    run.params_block, run.orient, int(i), normal[0], normal[1], normal[2],
+                    float(distance[i]),
+                )  # fmt: skip
+                if not touching:
+                    continue
+                fn = float(force[i] @ normal)
+                rows["particle"].append(int(i))
+                rows["wall"].append(k)
+                rows["arm"].append((ax, ay, az))
+                rows["normal"].append(normal.copy())
+                rows["fn"].append(fn)
+                rows["ft"].append(force[i] - fn * normal)
+                rows["sliding"].append(bool(walls.flag[int(i) * nwall + k] == 2))
+        if rows["particle"]:
+            for name, values in rows.items():
+                table[name] = np.array(values, dtype=table[name].dtype).reshape(
+                    (len(values), *table[name].shape[1:])
+                )
+        return snap
+
+    @staticmethod
+    def _evaluated(run, bparams, walls) -> np.ndarray:
+        """The forces on the particles at the present state with only ``walls``
+        (``bparams`` saying which), on copies of everything the kernel writes."""
+        state = run.kernel_state(hist=run.hist.copy(), acc=run.acc.copy())
+        p, c, cell = state.particles, state.contacts, state.cell
+        particles = p._replace(force=np.zeros_like(p.force), torque=np.zeros_like(p.torque),
+                               body=p.body.copy())  # fmt: skip
+        contacts = c._replace(cfn=c.cfn.copy(), cft=c.cft.copy(), cnorm=c.cnorm.copy(),
+                              carm=c.carm.copy(), cflag=c.cflag.copy())  # fmt: skip
+        cell = cell._replace(F=cell.F.copy(), stress=np.zeros((3, 3)), stiff=np.zeros((3, 3)))
+        state = state._replace(particles=particles, contacts=contacts, cell=cell,
+                               bparams=bparams, walls=walls, fpar=state.fpar.copy(),
+                               ipar=state.ipar.copy())  # fmt: skip
+        run.kernel.evaluate(state)
+        return particles.force
+
     def place_walls(self, run) -> None:
         """Put every particle inside the cell in the walled directions (a
         periodic image: legal while the sides were periodic) and widen the

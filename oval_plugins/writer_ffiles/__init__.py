@@ -1,4 +1,5 @@
-"""writer.ffiles: the F-files (Fa, Fb, Fc, Fd) of manual §10.5–10.7, and their readers."""
+"""writer.ffiles: the F-files (Fa, Fb, Fc, Fd) of manual §10.5–10.7 (and, with rigid
+walls, Fw), and their readers."""
 
 from oval_plugins.writer_ffiles.ffiles import (
     FA_LAYOUT,
@@ -10,6 +11,9 @@ from oval_plugins.writer_ffiles.ffiles import (
     FC_3D_SPHERE,
     FD_LAYOUT,
     FILE_IDENTIFIER,
+    FW_2D,
+    FW_3D,
+    NWALL,
     TSTAR,
     FFilesWriter,
     fb_layout,
@@ -17,11 +21,13 @@ from oval_plugins.writer_ffiles.ffiles import (
     ffile_names,
     field_columns,
     format_string,
+    fw_layout,
     line_width,
     read_fa,
     read_fb,
     read_fc,
     read_fd,
+    read_fw,
     write_ffiles,
 )
 
@@ -37,12 +43,16 @@ __all__ = [
     "FC_3D_SPHERE",
     "FD_LAYOUT",
     "FILE_IDENTIFIER",
+    "FW_2D",
+    "FW_3D",
+    "NWALL",
     "TSTAR",
     "FFilesWriter",
     "fb_layout",
     "fc_layout",
     "ffile_names",
     "field_columns",
+    "fw_layout",
     "format_string",
     "line_width",
     "plugin",
@@ -50,5 +60,6 @@ __all__ = [
     "read_fb",
     "read_fc",
     "read_fd",
+    "read_fw",
     "write_ffiles",
 ]

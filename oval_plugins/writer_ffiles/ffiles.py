@@ -5,6 +5,12 @@ run's output folder,
 
 * 2D: ``Fa<iii><name>``, ``Fb<iii><name>``, ``Fc<iii><name>``, ``Fd<iii><name>``;
 * 3D: ``Fa<iii><name>``, ``Fb<iii><name>``, ``Fc<iii><name>``;
+* with rigid walls (``boundary.rigid_flat``; beyond OVAL, whose F-files
+  know no walls) also ``Fw<iii><name>``, one line per particle-wall contact,
+  and each Fb line ends with the field ``nwall`` (``i3``): the number of
+  walls the particle touches, 0 inside the assembly (a field added at the
+  end of a line, as Hertz-Mindlin's Tstar is added to Fc). A periodic
+  run's F-files are OVAL's, unchanged;
 
 where ``<iii>`` is the 3-digit segment number (``005``) and ``<name>`` the
 run's core name (§10.5, Table 3; Table 2's ``F[1-4]?<RunFile>`` is the
@@ -149,6 +155,42 @@ FC_3D_OVOID: Layout = (
     ("c_eta3", "1pe13.5"),
 )
 TSTAR: tuple[str, str] = ("Tstar", "1pe13.5")
+#: beyond OVAL, with rigid walls: the field ending each Fb line, the number of
+#: walls the particle touches (0: not a boundary particle)
+NWALL: tuple[str, str] = ("nwall", "i3")
+#: beyond OVAL, the Fw-file of a run with rigid walls: one line per
+#: particle-wall contact. ``V1`` the particle (1-based, its Fb line),
+#: ``wall`` the wall's name (``x2lo``: the x2 face through the origin,
+#: ``x2hi`` the opposite one; the faces of Fa's ``xcell``), ``arm`` the
+#: vector from V1's centre to the contact point on the wall, ``c_eta`` the
+#: unit normal outward from V1 there (into the wall), ``fn`` the normal force
+#: (positive compressive), ``ft`` the tangential force on V1 — Fc's
+#: conventions with the wall as V2.
+FW_2D: Layout = (
+    ("V1", "i7"),
+    ("wall", "a5"),
+    ("arm1", "1pe17.9"),
+    ("arm2", "1pe17.9"),
+    ("c_eta1", "1pe13.5"),
+    ("c_eta2", "1pe13.5"),
+    ("fn", "1pe13.5"),
+    ("ft1", "1pe13.5"),
+    ("ft2", "1pe13.5"),
+)
+FW_3D: Layout = (
+    ("V1", "i7"),
+    ("wall", "a5"),
+    ("arm1", "1pe17.9"),
+    ("arm2", "1pe17.9"),
+    ("arm3", "1pe17.9"),
+    ("c_eta1", "1pe13.5"),
+    ("c_eta2", "1pe13.5"),
+    ("c_eta3", "1pe13.5"),
+    ("fn", "1pe13.5"),
+    ("ft1", "1pe13.5"),
+    ("ft2", "1pe13.5"),
+    ("ft3", "1pe13.5"),
+)
 #: §10.6.4: ``i7``.
 FD_LAYOUT: Layout = (("hf", "i7"),)
 
@@ -195,8 +237,10 @@ def format_lines(layout: Layout, columns: list[np.ndarray]) -> str:
     """Lines of ``layout`` for the rows of ``columns`` (one array per field), newline-ended."""
     writer = _writer(layout)
     kinds = [d.lower().lstrip("0123456789p")[0] for _, d in layout]
+    converters = {"i": lambda c: np.asarray(c).astype(np.int64).tolist(),
+                  "a": lambda c: [str(v) for v in c]}  # fmt: skip
     lists = [
-        np.asarray(c).astype(np.int64).tolist() if kind == "i" else np.asarray(c, float).tolist()
+        converters[kind](c) if kind in converters else np.asarray(c, float).tolist()
         for c, kind in zip(columns, kinds, strict=True)
     ]
     if not lists or not lists[0]:
@@ -205,9 +249,12 @@ def format_lines(layout: Layout, columns: list[np.ndarray]) -> str:
 
 
 # ---------------------------------------------------------------- the files
-def ffile_names(index: int, name: str, dim: int) -> dict[str, str]:
-    """``{"Fa": "Fa005Load1", …}``: the F-file names of segment ``index``."""
+def ffile_names(index: int, name: str, dim: int, walls: bool = False) -> dict[str, str]:
+    """``{"Fa": "Fa005Load1", …}``: the F-file names of segment ``index``
+    (with ``walls``, the Fw-file's too)."""
     kinds = ("Fa", "Fb", "Fc", "Fd") if dim == 2 else ("Fa", "Fb", "Fc")
+    if walls:
+        kinds += ("Fw",)
     return {kind: f"{kind}{int(index):03d}{name}" for kind in kinds}
 
 
@@ -242,27 +289,49 @@ def _shape_columns(run) -> np.ndarray:
     return np.column_stack([run.radius, np.ones(run.n)])
 
 
-def fb_layout(run) -> Layout:
+def fb_layout(run, walls: bool = False) -> Layout:
     if run.dim == 2:
-        return FB_2D
-    return FB_3D_SPHERE if run.shape.kshape == 4 else FB_3D_OVOID
+        layout = FB_2D
+    else:
+        layout = FB_3D_SPHERE if run.shape.kshape == 4 else FB_3D_OVOID
+    return layout + (NWALL,) if walls else layout
 
 
-def fb_text(run, graph=None) -> str:
+def fb_text(run, graph=None, wall_table=None) -> str:
+    """The Fb lines; with ``wall_table`` (the walls' contacts) each ends with
+    ``nwall``, the number of walls the particle touches."""
     shape = _shape_columns(run)
+    layout = fb_layout(run, wall_table is not None)
     if run.dim == 2:
         hv = graph.hv_rows() if graph is not None else np.zeros(run.n, dtype=np.int64)
         columns = [hv, shape[:, 0], shape[:, 1], run.pos[:, 0], run.pos[:, 1], run.orient[:, 0]]
-        return format_lines(FB_2D, columns)
-    theta = quaternion_rotation_vector(run.orient)
-    if run.shape.kshape == 4:
-        columns = [shape[:, 0], *run.pos.T, *theta.T]
-        return format_lines(FB_3D_SPHERE, columns)
-    # ovoids: γ1, γ2 in degrees, as the D-file writes them (§9.2.5)
-    rows = run.shape.dfile_rows(run.shape_data, run.pos, run.orient)
-    gamma = rows[:, -run.shape.orientation_columns :][:, :2]
-    columns = [shape[:, 0], shape[:, 1], *run.pos.T, gamma[:, 0], gamma[:, 1], *theta.T]
-    return format_lines(FB_3D_OVOID, columns)
+    else:
+        theta = quaternion_rotation_vector(run.orient)
+        if run.shape.kshape == 4:
+            columns = [shape[:, 0], *run.pos.T, *theta.T]
+        else:
+            # ovoids: γ1, γ2 in degrees, as the D-file writes them (§9.2.5)
+            rows = run.shape.dfile_rows(run.shape_data, run.pos, run.orient)
+            gamma = rows[:, -run.shape.orientation_columns :][:, :2]
+            columns = [shape[:, 0], shape[:, 1], *run.pos.T, gamma[:, 0], gamma[:, 1], *theta.T]
+    if wall_table is not None:
+        columns.append(np.bincount(wall_table["particle"], minlength=run.n))
+    return format_lines(layout, columns)
+
+
+def fw_layout(dim: int) -> Layout:
+    return FW_2D if dim == 2 else FW_3D
+
+
+def fw_text(run, walls: dict) -> str:
+    """The Fw lines: one per particle-wall contact (``walls``: the boundary's
+    ``wall_snapshot``)."""
+    table, names = walls["contacts"], walls["attrs"]["names"].split(",")
+    dim = run.dim
+    columns = [table["particle"] + 1, [names[k] for k in table["wall"]],
+               *table["arm"][:, :dim].T, *(-table["normal"][:, :dim]).T, table["fn"],
+               *table["ft"][:, :dim].T]  # fmt: skip
+    return format_lines(fw_layout(dim), columns)
 
 
 def _tstar(run, table) -> np.ndarray | None:
@@ -313,12 +382,20 @@ def write_ffiles(run, index: int, out_dir: str | Path | None = None) -> dict[str
     """Write the F-files of segment ``index`` for the present state; return kind → path."""
     folder = Path(run.out_dir if out_dir is None else out_dir)
     folder.mkdir(parents=True, exist_ok=True)
-    names = ffile_names(index, run.scene.name, run.dim)
+    walls = None
+    present = getattr(run, "walls", None)
+    if present is not None and present.plane.shape[0] and hasattr(run.boundary, "wall_snapshot"):
+        walls = run.boundary.wall_snapshot(run)
+    names = ffile_names(index, run.scene.name, run.dim, walls is not None)
     table = contact_table(run)
     graph = particle_graph(run) if run.dim == 2 else None
-    texts = {"Fa": fa_text(run), "Fb": fb_text(run, graph), "Fc": fc_text(run, table, graph)}
+    wall_table = walls["contacts"] if walls is not None else None
+    texts = {"Fa": fa_text(run), "Fb": fb_text(run, graph, wall_table),
+             "Fc": fc_text(run, table, graph)}  # fmt: skip
     if run.dim == 2:
         texts["Fd"] = fd_text(graph)
+    if walls is not None:
+        texts["Fw"] = fw_text(run, walls)
     paths = {}
     for kind, text in texts.items():
         path = folder / names[kind]
@@ -342,6 +419,8 @@ class FFilesWriter(WriterPlugin):
 # ---------------------------------------------------------------- reading
 def _parse(text: str, descriptor: str):
     text = text.strip()
+    if descriptor.lower().startswith("a"):
+        return text
     if descriptor.lower().startswith("i"):
         return int(text) if text else 0
     if not text or set(text) == {"*"}:
@@ -374,8 +453,8 @@ def _read_table(lines: list[str], layout: Layout) -> dict[str, np.ndarray]:
                 ) from exc
     out = {}
     for name, values in columns.items():
-        integer = descriptors[name].lower().startswith("i")
-        out[name] = np.array(values, dtype=np.int64 if integer else np.float64)
+        kind = descriptors[name].lower()[0]
+        out[name] = np.array(values, dtype={"i": np.int64, "a": str}.get(kind, np.float64))
     return out
 
 
@@ -412,18 +491,21 @@ def read_fb(path: str | Path) -> dict[str, np.ndarray]:
     ``ratio``, ``x``, ``gamma`` (n, 2, degrees), ``theta`` (n, 3).
     """
     lines = _read_lines(path)
-    layouts = {line_width(lay): lay for lay in (FB_2D, FB_3D_SPHERE, FB_3D_OVOID)}
+    layouts = {}
+    for lay in (FB_2D, FB_3D_SPHERE, FB_3D_OVOID):
+        layouts[line_width(lay)] = lay
+        layouts[line_width(lay) + field_width(NWALL[1])] = lay + (NWALL,)  # a walled run's
     width = len(lines[0]) if lines else line_width(FB_2D)
     if width not in layouts:
         raise ValueError(f"{path}: line width {width} is no Fb layout ({sorted(layouts)})")
     layout = layouts[width]
     data = _read_table(lines, layout)
-    if layout is FB_2D:
+    if layout[0][0] == "hv":
         data["x"] = _stack(data, "x", 2)
     else:
         data["x"] = _stack(data, "x", 3)
         data["theta"] = _stack(data, "theta", 3)
-        if layout is FB_3D_OVOID:
+        if "gamma1" in data:
             data["gamma"] = _stack(data, "gamma", 2)
     return data
 
@@ -455,6 +537,25 @@ def read_fc(path: str | Path) -> dict[str, np.ndarray]:
         data["c_eta"] = _stack(data, "c_eta", dim)
     if "rx1" in data:
         data["rx"] = _stack(data, "rx", 3)
+    return data
+
+
+def read_fw(path: str | Path) -> dict[str, np.ndarray]:
+    """An Fw-file (a run with rigid walls; 2D or 3D by the line width):
+    ``V1`` (1-based), ``wall`` (names, ``x2lo``…), ``arm``, ``c_eta``,
+    ``ft`` (m, dim) and ``fn`` (m,)."""
+    lines = _read_lines(path)
+    layouts = {line_width(lay): lay for lay in (FW_2D, FW_3D)}
+    if not lines:
+        return {}
+    width = len(lines[0])
+    if width not in layouts:
+        raise ValueError(f"{path}: line width {width} is no Fw layout ({sorted(layouts)})")
+    layout = layouts[width]
+    data = _read_table(lines, layout)
+    dim = 2 if layout is FW_2D else 3
+    for prefix in ("arm", "c_eta", "ft"):
+        data[prefix] = _stack(data, prefix, dim)
     return data
 
 
