@@ -78,6 +78,70 @@ class Contacts:
 
 
 @dataclass
+class Walls:
+    """The rigid walls of one G-file (2D; absent from a periodic run's).
+
+    ``names`` (w,) ``x2lo``…; ``point``, ``normal`` (w, 2) a point of each
+    wall and its unit normal into the assembly; ``edge`` (w, 2) the wall's
+    extent along the cell face (from ``point``); ``force`` (w, 2) the force
+    each exerts on the particles. Per particle-wall contact (k rows):
+    ``particle``, ``wall`` (0-based), ``arm`` (k, 2) centre to contact point,
+    ``fn`` (k,) compression positive, ``ft`` (k, 2) tangential force on the
+    particle.
+    """
+
+    names: list
+    point: np.ndarray
+    normal: np.ndarray
+    edge: np.ndarray
+    force: np.ndarray
+    particle: np.ndarray
+    wall: np.ndarray
+    arm: np.ndarray
+    fn: np.ndarray
+    ft: np.ndarray
+
+    @property
+    def touching(self) -> np.ndarray:
+        """The particles touching a wall (sorted, each once)."""
+        return np.unique(self.particle)
+
+    def tangential_force(self) -> np.ndarray:
+        """(k,) the tangential force with the sign of Fig. 14 (positive: it
+        spins the particle counter-clockwise), the wall taking j's place."""
+        outward = -self.normal[self.wall]  # from the particle into the wall
+        tangent = np.column_stack([-outward[:, 1], outward[:, 0]])
+        return np.sum(self.ft * tangent, axis=1)
+
+    def force_on_particle(self) -> np.ndarray:
+        return self.fn[:, None] * self.normal[self.wall] + self.ft
+
+
+def load_walls(group, H: np.ndarray) -> Walls | None:
+    """The :class:`Walls` of a G-file's ``walls`` group (None without one)."""
+    if group is None:
+        return None
+    names = [name for name in str(group.get("attrs", {}).get("names", "")).split(",") if name]
+    plane = np.asarray(group["plane"], dtype=float).reshape(-1, 6)
+    c = group["contacts"]
+    k = int(np.size(c["particle"]))
+    # a wall of direction d spans the cell's other edge
+    edge = np.array([H[:, 1 - (int(name[1]) - 1)] for name in names]).reshape(-1, 2)
+    return Walls(
+        names=names,
+        point=plane[:, :2].copy(),
+        normal=plane[:, 3:5].copy(),
+        edge=edge,
+        force=np.asarray(group["force"], dtype=float).reshape(-1, 3)[:, :2].copy(),
+        particle=np.asarray(c["particle"], dtype=np.int64).reshape(k),
+        wall=np.asarray(c["wall"], dtype=np.int64).reshape(k),
+        arm=np.asarray(c["arm"], dtype=float).reshape(k, -1)[:, :2].copy(),
+        fn=np.asarray(c["fn"], dtype=float).reshape(k),
+        ft=np.asarray(c["ft"], dtype=float).reshape(k, -1)[:, :2].copy(),
+    )
+
+
+@dataclass
 class State:
     """One G-file, reduced to what the plots use (2D)."""
 
@@ -99,6 +163,7 @@ class State:
     contacts: Contacts
     graph: object  # oval_core.analysis.Graph
     raw: dict = field(repr=False, default_factory=dict)
+    walls: Walls | None = None  # rigid walls (boundary.rigid_flat), None when periodic
 
     @property
     def n(self) -> int:
@@ -185,6 +250,7 @@ def load_state(path: str | Path) -> State:
     graph = Graph.from_arrays(data["graph"]) if "graph" in data else None
     if graph is None:
         raise InputError("the G-file has no particle graph", file=str(path))
+    H = np.asarray(cell["H"], dtype=float)[:2, :2].copy()
     return State(
         path=path,
         attrs=attrs,
@@ -196,7 +262,7 @@ def load_state(path: str | Path) -> State:
         ratio=np.asarray(fb, dtype=float)[:, 1],
         shape=str(attrs.get("shape", "circle")),
         beta=float(attrs.get("beta", 0.0) or 0.0),
-        H=np.asarray(cell["H"], dtype=float)[:2, :2].copy(),
+        H=H,
         F=np.asarray(cell["F"], dtype=float)[:2, :2].copy(),
         stress=np.asarray(cell["stress"], dtype=float)[:2, :2].copy(),
         d50=float(attrs["d50"]),
@@ -204,6 +270,7 @@ def load_state(path: str | Path) -> State:
         contacts=contacts,
         graph=graph,
         raw=data,
+        walls=load_walls(data.get("walls"), H),
     )
 
 

@@ -292,6 +292,11 @@ class PlotOptions:
     given: frozenset = field(default_factory=frozenset)  # options set on the command line
 
 
+#: rigid walls in the plots: stroke width (pt) and colour
+WALL_WIDTH = 3.0
+WALL_COLOUR = "#404040"
+
+
 @dataclass
 class PlotContext:
     """What a plot type's ``draw`` works with.
@@ -425,6 +430,43 @@ class PlotContext:
                           colours=(ps.hex_colour(ps.BLUE), ps.hex_colour(ps.RED)) if signed
                           else ("black",))  # fmt: skip
         return keep
+
+    def draw_walls(self, state=None) -> None:
+        """The rigid walls of ``state`` (none for a periodic one) as thick dark
+        lines along the cell faces, each labelled by name (``x2lo``…)."""
+        import numpy as np
+
+        state = self.ref if state is None else state
+        walls = state.walls
+        if walls is None or not len(walls.names):
+            return
+        canvas = self.canvas
+        group = canvas.layer("walls")
+        group["data-walls"] = ",".join(walls.names)
+        # anchored just inside the cell, so the far wall is not wrapped onto the near one
+        inside = 1e-6 * float(np.max(np.abs(state.H)))
+        anchors = walls.point + 0.5 * walls.edge + inside * walls.normal
+        canvas.lines(group, walls.point, walls.edge, WALL_WIDTH, WALL_COLOUR, anchors=anchors)
+
+    def wall_force_lines(self, inorm: int, state=None):
+        """(starts, vectors, values) of the wall contacts of ``state`` for a
+        contact-force plot: from the particle's centre to its contact point on
+        the wall, the value of the force as :class:`ContactForces` shows it
+        for pairs (|f|, fn, or the tangential force signed as in Fig. 14);
+        empty without walls."""
+        import numpy as np
+
+        state = self.ref if state is None else state
+        walls = state.walls
+        if walls is None or walls.particle.size == 0:
+            return np.zeros((0, 2)), np.zeros((0, 2)), np.zeros(0)
+        if inorm == 1:
+            values = walls.fn
+        elif inorm == 2:
+            values = walls.tangential_force()
+        else:
+            values = np.linalg.norm(walls.force_on_particle(), axis=1)
+        return state.pos[walls.particle], walls.arm, values
 
     def stress_contributions(self, tensors, starts, vectors, phi, caption_core: str):
         """Lines for contact stress contributions (ktype 4 and 18): with ialin 0 the

@@ -16,7 +16,8 @@ Periodic scenes: each item is drawn once, anchored in the periodic cell
 (its anchor wrapped into [0, 1)² of the cell), inside a *layer* group
 (``<g id="layer-NAME">``); the periodic images and the ``ncopy`` tiles are
 ``<use>`` copies of the layer, and the whole scene is clipped to the tiled
-cell. The layers thus hold exactly one element per plotted item.
+cell. The layers thus hold exactly one element per plotted item. A
+direction closed by rigid walls has neither images nor tiles.
 """
 
 from __future__ import annotations
@@ -158,6 +159,10 @@ class Canvas:
         self.d50 = float(state.d50)
         self.periodic = not layout.isub
         n1, n2 = (int(v) for v in layout.ncopy)
+        # rigid walls (state.walls): no images and no tiles across them
+        walls = getattr(state, "walls", None)
+        self.walled = {int(name[1]) - 1 for name in walls.names} if walls is not None else set()
+        n1, n2 = (1 if 0 in self.walled else n1), (1 if 1 in self.walled else n2)
         self.ncopy = (n1, n2) if self.periodic else (1, 1)
         # the drawn region, in fractional coordinates of the cell
         if self.periodic:
@@ -300,8 +305,8 @@ class Canvas:
         for element in elements:
             self.plot.add(element)
             if element in self.layers:
-                for a in range(-1, n1 + 1):
-                    for b in range(-1, n2 + 1):
+                for a in (0,) if 0 in self.walled else range(-1, n1 + 1):
+                    for b in (0,) if 1 in self.walled else range(-1, n2 + 1):
                         if a == 0 and b == 0:
                             continue
                         dx, dy = self.scale * (self.H @ np.array([a, b], dtype=float))

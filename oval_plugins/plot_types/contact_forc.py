@@ -3,6 +3,10 @@
 |f^k| / (p D50) along each edge of the particle graph; with inorm the
 normal force fn (black) or the tangential force with the sign of Fig. 14
 (blue positive: it spins both particles counter-clockwise; red negative).
+With rigid walls (beyond OVAL) every contact is drawn (the particle graph
+of §20.2 wraps a periodic cell, which walls cut), the walls too, and each
+wall contact's force is a line of the same scale from the particle's centre
+to its contact point on the wall.
 """
 
 from __future__ import annotations
@@ -28,6 +32,9 @@ class ContactForces(PlotType):
         state = ctx.ref
         c = state.contacts
         rows = np.asarray(state.graph.rows)
+        if state.walls is not None:
+            # walls cut the torus: no framework wraps the cell, so every contact is drawn
+            rows = np.arange(c.m)
         scale = state.mean_stress * state.d50  # eq. (18)
         if ctx.opts.inorm == 1:
             values, caption = c.fn[rows] / scale, "fn / (p D\u2085\u2080)"
@@ -38,8 +45,17 @@ class ContactForces(PlotType):
             values = np.linalg.norm(c.force_on_j()[rows], axis=1) / scale
             caption = "|f| / (p D\u2085\u2080)"
         ctx.background()
-        ctx.contact_lines(rows, values, signed=ctx.opts.inorm == 2, caption=caption,
-                          name="forces")  # fmt: skip
+        if state.walls is None:
+            ctx.contact_lines(rows, values, signed=ctx.opts.inorm == 2, caption=caption,
+                              name="forces")  # fmt: skip
+            return
+        ctx.draw_walls()
+        starts, vectors, wall_values = ctx.wall_force_lines(ctx.opts.inorm)
+        ctx.contact_lines(range(rows.size + wall_values.size),
+                          np.concatenate([values, wall_values / scale]),
+                          signed=ctx.opts.inorm == 2, caption=caption, name="forces",
+                          starts=np.concatenate([state.pos[c.i[rows]], starts]),
+                          vectors=np.concatenate([c.branch[rows], vectors]))  # fmt: skip
 
 
 plugin = ContactForces()

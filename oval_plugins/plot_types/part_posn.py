@@ -1,10 +1,16 @@
-"""ktype 1, ``*_part_posn``: the particles drawn to scale (manual §20.1, Fig. 16a)."""
+"""ktype 1, ``*_part_posn``: the particles drawn to scale (manual §20.1, Fig. 16a).
+
+With rigid walls (beyond OVAL) the walls are drawn as thick dark lines and
+the particles touching them are filled blue."""
 
 from __future__ import annotations
 
 import numpy as np
 
 from oval_core.api import PlotType
+
+#: the fill of particles touching a rigid wall
+BOUNDARY_FILL = "#9ecae1"
 
 
 class ParticlePositions(PlotType):
@@ -19,7 +25,12 @@ class ParticlePositions(PlotType):
         state = ctx.ref
         index = np.arange(state.n)
         group = ctx.canvas.layer("particles")
-        ctx.canvas.particles(group, state, index, fill="#d9d9d9", stroke="black", width=0.5)
+        fill = "#d9d9d9"
+        if state.walls is not None:
+            fill = np.full(state.n, fill, dtype=object)
+            fill[state.walls.touching] = BOUNDARY_FILL
+        ctx.canvas.particles(group, state, index, fill=fill, stroke="black", width=0.5)
+        ctx.draw_walls()
         ctx.particle_labels(index)
 
 
