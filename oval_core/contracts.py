@@ -57,7 +57,17 @@ vty, vtz, nx, ny, nz, hist, e, dt, mparams)``
     step by sliding and by contact damping, the normal and tangential
     stiffnesses at this state (for the stress servo), and the magnitude of
     the contact-damping force (for chi3). ``reset_history(hist, e)`` clears
-    a row when a contact opens.
+    a row when a contact opens. A model whose ``reach(mparams)`` is positive
+    is also called for pairs apart by a gap up to the reach, with
+    ``overlap = −gap`` (the shape's ``pair_gap`` gives that geometry); ``fn``
+    may then be negative (tension) and ``energy`` negative too.
+
+Shape, across a gap — ``pair_gap(params, orient, i, j, bx, by, bz)``
+    The same 12-tuple as ``pair_contact`` for any pair, touching or not: when
+    apart, ``touching`` is False and ``overlap`` is minus the gap along the
+    normal, with the normal, arms and ``rcurv`` of the closest points. Needed
+    only by a scene whose contact model declares a reach; a shape without it
+    is refused there, naming both plugins.
 
 Boundary — ``branch_vector(dx, dy, dz, kx, ky, kz, hcell, dim)`` and
 ``boundary_interactions(particles, cell, bparams, dt, record)``
@@ -290,6 +300,20 @@ class ContactPlugin:
     history_size = 3
     #: the history column holding Thornton & Randall's T* (Fc-files), if any
     tstar_column: int | None = None
+    #: keep the model's history columns while the pair is apart but within
+    #: the reach (the core then resets them only when the pair leaves it)
+    persistent_history = False
+    #: the history column the model sets > 0 while the pair is bonded: a
+    #: bonded pair apart (but within the reach) counts as a contact
+    bond_column: int | None = None
+
+    def reach(self, mparams) -> float:
+        """How far beyond touching the model acts: a surface gap (length).
+        0 (the default): the model is called only while the surfaces overlap,
+        and the kernel compiles no reach at all. A positive reach makes the
+        core call ``contact_force`` for every candidate pair whose gap is
+        within it, with the gap as a negative overlap."""
+        return 0.0
 
     def parameters(self, run_params, extra: dict) -> np.ndarray:  # pragma: no cover
         """The float array ``mparams`` handed to ``contact_force``."""
@@ -306,6 +330,22 @@ class ContactPlugin:
     def mass_for_time_step(self, dt: float, radius_min: float, mparams) -> float:
         """The smallest particle's mass that makes ``dt`` 0.8 of the advised step."""
         raise NotImplementedError  # pragma: no cover
+
+
+def contact_reach(plugin, mparams) -> float:
+    """The reach a contact plugin declares for these parameters, checked: a
+    finite gap >= 0, and a ``bond_column`` among the model's history
+    columns. Raises PluginError naming the plugin."""
+    key = f"contact.{getattr(plugin, 'name', '?')}"
+    reach_of = getattr(plugin, "reach", None)
+    reach = float(reach_of(mparams)) if callable(reach_of) else 0.0
+    if not (reach >= 0.0 and np.isfinite(reach)):
+        raise PluginError(f"{key}: reach(mparams) must be a finite gap >= 0, got {reach!r}")
+    bond = getattr(plugin, "bond_column", None)
+    if bond is not None and not 0 <= int(bond) < int(plugin.history_size):
+        raise PluginError(f"{key}: bond_column = {bond!r} is not one of its "
+                          f"history_size = {plugin.history_size} history columns")  # fmt: skip
+    return reach
 
 
 class BoundaryPlugin:

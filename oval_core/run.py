@@ -19,6 +19,7 @@ import numpy as np
 
 from oval_core import hookspecs  # noqa: F401  (documents where the hooks live)
 from oval_core.compose import KernelPlan, compose
+from oval_core.contracts import contact_reach
 from oval_core.errors import InputError, PluginError, SimulationError
 from oval_core.kernels import neighbours
 from oval_core.kernels.rotation import damping_coefficients
@@ -53,6 +54,7 @@ from oval_core.kernels.slots import (  # the one table of kernel slots
     F_GOAL_START,
     F_MAXMOVE,
     F_MAXOVERLAP,
+    F_REACH,
     F_RMEAN,
     F_RMIN,
     F_SIZE,
@@ -441,7 +443,9 @@ class Run:
                                  field=exc.field) from exc  # fmt: skip
             raise
         self.mparams = np.ascontiguousarray(mparams, dtype=np.float64)
-        self.skin = self.params.sep * float(self.radius.min())
+        # a contact model's reach widens the neighbour search: pairs within it are candidates
+        self.reach = contact_reach(self.contact, self.mparams)
+        self.skin = self.params.sep * float(self.radius.min()) + self.reach
         # the smallest cell width must exceed one particle diameter, or a
         # particle would touch itself
         with np.errstate(all="ignore"):  # a cell of no size is refused in _check_assembly
@@ -527,6 +531,7 @@ class Run:
         rmean = float(self.radius.mean())
         self.fpar[F_DT] = dt
         self.fpar[F_SKIN] = self.skin
+        self.fpar[F_REACH] = self.reach
         self._damping_coefficients()
         self.fpar[F_V0] = self.V0
         self.fpar[F_MAXOVERLAP] = 0.5  # overlap guard: half the smaller radius
@@ -600,6 +605,10 @@ class Run:
             body=modules.get("body"),
             owners=owners,
             walls=bool(getattr(self.boundary, "walls", False)),
+            reach=self.reach > 0.0,
+            persistent_history=bool(getattr(self.contact, "persistent_history", False)),
+            bond_column=int(getattr(self.contact, "bond_column", None) or 0)
+            if getattr(self.contact, "bond_column", None) is not None else -1,
         )
         self.kernel = compose(plan)
         self.bparams = np.ascontiguousarray(self.boundary.parameters(self), dtype=np.float64)
@@ -963,7 +972,10 @@ class Run:
         # contacts that opened at the present positions lose their history, as
         # the next cycle would do
         opened = (flags[: self.n_candidates] != 0) & (self.cflag[: self.n_candidates] == 0)
-        self.hist[: self.n_candidates][opened] = 0.0
+        if self.reach > 0.0 and getattr(self.contact, "persistent_history", False):
+            self.hist[: self.n_candidates, -1][opened] = 0.0
+        else:
+            self.hist[: self.n_candidates][opened] = 0.0
         pending = acc[A_PENDING : A_PENDING + 9].reshape(3, 3)
         self.snapshot_acc = acc
         # with walls the boundary work is the power of the moments' stress (see

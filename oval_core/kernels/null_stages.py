@@ -1,7 +1,7 @@
 """Empty stages, composed when a scene selects no plugin for them.
 
-The composed kernel does not even call them (``HAS_BODY`` and ``HAS_WALLS``
-are False), so a scene without body forces or walls pays nothing for those
+The composed kernel does not even call them (``HAS_BODY``, ``HAS_WALLS`` and
+``HAS_REACH`` are False), so a scene without body forces or walls pays nothing for those
 stages; they exist so that the composed module's names are always defined.
 """
 
@@ -24,3 +24,9 @@ def wall_planes(hcell, bparams, plane):
 def wall_contact(params, orient, i, nx, ny, nz, distance):
     """No walls: never touching."""
     return False, 0.0, 0.0, 0.0, 0.0, 0.0
+
+
+@njit(cache=True)
+def pair_gap(params, orient, i, j, bx, by, bz):
+    """No reach: never called (the shape's ``pair_contact`` is)."""
+    return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0

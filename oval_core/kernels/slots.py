@@ -14,7 +14,8 @@ whole): append new slots, never renumber.
 
 # --- fpar: float parameters --------------------------------------------------
 F_DT = 0  # time step
-F_SKIN = 1  # neighbour-list skin (sep × smallest radius)
+F_SKIN = 1  # neighbour-list skin (sep × smallest radius, plus the contact's reach)
+F_REACH = 2  # the contact model's reach: the gap across which it acts (0: none)
 F_V0 = 4  # initial cell volume (area in 2D)
 # 5, 6: unused (the servo's gains are its own parameters, control.servo)
 F_FINALV = 7  # the segment's goal value (finalv)

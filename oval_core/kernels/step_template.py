@@ -76,6 +76,7 @@ from oval_core.kernels.slots import (
     F_GOAL_START,
     F_MAXMOVE,
     F_MAXOVERLAP,
+    F_REACH,
     F_RMEAN,
     F_RMIN,
     F_SKIN,
@@ -94,9 +95,9 @@ from oval_core.kernels.slots import (
 )
 
 # --- composed imports: replaced per scene by oval_core.compose ---
-# rotate, contact_force, reset_history, pair_contact, branch_vector,
+# rotate, contact_force, reset_history, pair_contact, pair_gap, branch_vector,
 # boundary_interactions, wall_planes, wall_contact, body_forces, cell_rate,
-# DIM, HAS_BODY, HAS_WALLS
+# DIM, HAS_BODY, HAS_WALLS, HAS_REACH, PERSISTENT_HISTORY, BOND_COLUMN
 # --- end of composed imports ---
 
 # IEEE-safe fast-math: allow contraction and reassociation, keep NaN/Inf
@@ -174,12 +175,35 @@ def open_contact(contacts, e, dissipation):
 
 
 @njit(cache=True, fastmath=FAST)
+def release_contact(contacts, e, dissipation):
+    """A contact model with a reach: a pair that stopped being a contact (apart,
+    not bonded) but is still within the reach loses its flag and recorded
+    forces; its history too, unless the model keeps it (PERSISTENT_HISTORY)."""
+    if PERSISTENT_HISTORY:
+        contacts.hist[e, dissipation] = 0.0
+        contacts.cflag[e] = 0
+        contacts.cfn[e] = 0.0
+        contacts.cft[e, 0] = 0.0
+        contacts.cft[e, 1] = 0.0
+        contacts.cft[e, 2] = 0.0
+    else:
+        open_contact(contacts, e, dissipation)
+
+
+@njit(cache=True, fastmath=FAST)
 def pair_contacts(p, c, cell, mparams, fpar, acc, L, need_stiff, need_balance, record):
     """Stage 1: every candidate pair — geometry, force, stress (manual
     §8.1.14–16; σ = −(1/V) Σ f ⊗ l, here not yet divided by V).
 
     Returns the index of the contact with the largest overlap beyond the
     guard (or −1) and its overlap over the smaller radius.
+
+    With a contact model that declares a reach (HAS_REACH, a compile-time
+    constant) every pair whose gap is within ``fpar[F_REACH]`` is handed to
+    the model (``overlap`` = −gap) and its force applied; only a touching
+    pair, or one the model marks bonded (history column BOND_COLUMN > 0),
+    is a contact: flagged, counted (ntacts, chi1's mean force, the mean
+    overlap) and listed. A pair beyond the reach loses its history.
     """
     pos, vel, omega, force, torque = p.pos, p.vel, p.omega, p.force, p.torque
     mass, radius, params, orient = p.mass, p.radius, p.params, p.orient
@@ -199,6 +223,7 @@ def pair_contacts(p, c, cell, mparams, fpar, acc, L, need_stiff, need_balance, r
     nslide = 0
     max_overlap_ratio = 0.0
     worst = -1
+    reach = fpar[F_REACH]
     for i in range(pos.shape[0]):
         xi0, xi1, xi2 = pos[i, 0], pos[i, 1], pos[i, 2]
         for e in range(start[i], start[i + 1]):
@@ -207,13 +232,23 @@ def pair_contacts(p, c, cell, mparams, fpar, acc, L, need_stiff, need_balance, r
                 pos[j, 0] - xi0, pos[j, 1] - xi1, pos[j, 2] - xi2,
                 nb_k[e, 0], nb_k[e, 1], nb_k[e, 2], hcell, DIM,
             )  # fmt: skip
-            touching, overlap, nx, ny, nz, aix, aiy, aiz, ajx, ajy, ajz, rcurv = pair_contact(
-                params, orient, i, j, bx, by, bz
-            )
-            if not touching:
-                if cflag[e] != 0:
-                    open_contact(c, e, dissipation)
-                continue
+            if HAS_REACH:
+                touching, overlap, nx, ny, nz, aix, aiy, aiz, ajx, ajy, ajz, rcurv = pair_gap(
+                    params, orient, i, j, bx, by, bz
+                )
+                if not touching and not overlap >= -reach:
+                    # beyond the reach: no interaction, no history kept
+                    if cflag[e] != 0 or PERSISTENT_HISTORY:
+                        open_contact(c, e, dissipation)
+                    continue
+            else:
+                touching, overlap, nx, ny, nz, aix, aiy, aiz, ajx, ajy, ajz, rcurv = pair_contact(
+                    params, orient, i, j, bx, by, bz
+                )
+                if not touching:
+                    if cflag[e] != 0:
+                        open_contact(c, e, dissipation)
+                    continue
             vx, vy, vz = relative_velocity(
                 vel, omega, i, j, bx, by, bz, lg, aix, aiy, aiz, ajx, ajy, ajz
             )
@@ -222,7 +257,13 @@ def pair_contacts(p, c, cell, mparams, fpar, acc, L, need_stiff, need_balance, r
                 overlap, rcurv, mass[i], mass[j], vn, vx - vn * nx, vy - vn * ny, vz - vn * nz,
                 nx, ny, nz, hist, e, dt, mparams,
             )  # fmt: skip
-            cflag[e] = 2 if sliding else 1
+            active = True
+            if HAS_REACH:
+                active = touching or (BOND_COLUMN >= 0 and hist[e, BOND_COLUMN] > 0.0)
+            if active:
+                cflag[e] = 2 if sliding else 1
+            elif cflag[e] != 0:
+                release_contact(c, e, dissipation)
             if record:
                 c.cfn[e] = fn
                 c.cft[e, 0], c.cft[e, 1], c.cft[e, 2] = ftx, fty, ftz
@@ -259,8 +300,11 @@ def pair_contacts(p, c, cell, mparams, fpar, acc, L, need_stiff, need_balance, r
             pot += energy
             if dslide > 0.0:
                 slide += dslide
-                hist[e, dissipation] += dslide
+                if active:
+                    hist[e, dissipation] += dslide
             viscc += dvisc
+            if not active:
+                continue
             if need_balance:
                 fsum += math.sqrt(fx * fx + fy * fy + fz * fz)
                 viscsum += fvisc
@@ -602,6 +646,14 @@ def account(acc, fpar, ipar, n, kin, damp_force, max_move2, fmean, viscsum, reco
     # does, the integration is unstable
     budget = fpar[F_E0] + acc[A_WORK] + acc[A_WORK_BODY]
     scale = abs(fpar[F_E0]) + abs(acc[A_WORK]) + abs(acc[A_WORK_BODY])
+    if HAS_REACH:
+        # a cohesive law's stored energy may be negative: the kinetic energy
+        # may grow by what the stored energy fell below zero (E0 + W − pot).
+        # That bound is then a small difference of large energies, so the
+        # guard allows the negative energy once more: a stable bonded pair
+        # near rest is no runaway, an instability still doubles past it
+        budget -= 2.0 * min(acc[A_POT], 0.0)
+        scale += abs(acc[A_POT])
     if kin > 2.0 * max(budget, 0.0) + 1e-12 * scale + 1e-300:
         ipar[I_BAD] = -1
         return ENERGY
@@ -695,7 +747,10 @@ def needs_rebuild(F, F_build, fpar, ipar, acc, rbound_max):
             d = relative[a, b] - (1.0 if a == b else 0.0)
             strain += d * d
     reach = 2.0 * rbound_max + fpar[F_SKIN]
-    return 2.0 * acc[A_DRIFT] + math.sqrt(strain) * reach >= fpar[F_SKIN]
+    # with a contact reach the skin holds it too: a pair must not come within
+    # the reach unseen, so only the rest of the skin is the margin
+    margin = fpar[F_SKIN] - fpar[F_REACH] if HAS_REACH else fpar[F_SKIN]
+    return 2.0 * acc[A_DRIFT] + math.sqrt(strain) * reach >= margin
 
 
 @njit(cache=True, fastmath=FAST)

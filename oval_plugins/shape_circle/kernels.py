@@ -33,6 +33,31 @@ def pair_contact(params, orient, i, j, bx, by, bz):
 
 
 @njit(cache=True)
+def pair_gap(params, orient, i, j, bx, by, bz):
+    """As :func:`pair_contact` for any pair, for a contact model with a reach:
+    apart, ``overlap`` is minus the gap r_i + r_j − d and the contact point
+    the middle of the gap."""
+    ri = params[i, 0]
+    rj = params[j, 0]
+    reach = ri + rj
+    d2 = bx * bx + by * by
+    if d2 == 0.0:
+        return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    d = math.sqrt(d2)
+    nx = bx / d
+    ny = by / d
+    overlap = reach - d
+    arm_i = ri - 0.5 * overlap
+    arm_j = rj - 0.5 * overlap
+    return (
+        overlap > 0.0, overlap, nx, ny, 0.0,
+        arm_i * nx, arm_i * ny, 0.0,
+        -arm_j * nx, -arm_j * ny, 0.0,
+        ri * rj / reach,
+    )  # fmt: skip
+
+
+@njit(cache=True)
 def wall_contact(params, orient, i, nx, ny, nz, distance):
     """Disk i against a rigid wall (manual §7.3) whose unit normal ``n``
     points into the assembly, its centre ``distance`` from the wall: the

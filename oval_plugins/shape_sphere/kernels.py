@@ -32,6 +32,33 @@ def pair_contact(params, orient, i, j, bx, by, bz):
 
 
 @njit(cache=True)
+def pair_gap(params, orient, i, j, bx, by, bz):
+    """As :func:`pair_contact` for any pair, for a contact model with a reach:
+    apart, ``overlap`` is minus the gap r_i + r_j − d and the contact point
+    the middle of the gap."""
+    ri = params[i, 0]
+    rj = params[j, 0]
+    reach = ri + rj
+    d2 = bx * bx + by * by + bz * bz
+    if d2 == 0.0:
+        return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    d = math.sqrt(d2)
+    inv = 1.0 / d
+    nx = bx * inv
+    ny = by * inv
+    nz = bz * inv
+    overlap = reach - d
+    arm_i = ri - 0.5 * overlap
+    arm_j = rj - 0.5 * overlap
+    return (
+        overlap > 0.0, overlap, nx, ny, nz,
+        arm_i * nx, arm_i * ny, arm_i * nz,
+        -arm_j * nx, -arm_j * ny, -arm_j * nz,
+        ri * rj / reach,
+    )  # fmt: skip
+
+
+@njit(cache=True)
 def wall_contact(params, orient, i, nx, ny, nz, distance):
     """Sphere i against a rigid wall (manual §7.3) whose unit normal ``n``
     points into the assembly, its centre ``distance`` from the wall: the
