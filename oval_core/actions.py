@@ -148,13 +148,14 @@ def pack(
     chi1_tol: float | None = None,
     seed: int = 0,
     fix_rotation: bool = False,
-    progress: bool = False,
+    progress=False,
 ) -> Packed | list[Packed]:
     """A dense periodic assembly, as ``oval pack`` makes it (docs/pack.md).
 
     The options are the command's (``--size-dist`` is ``size_dist``, ``-o``
     is ``output``, ``--series K`` is ``series=K``, ``--quiet`` is
-    ``progress=False``); ``d50=0`` keeps the sizes as given. With
+    ``progress=False``; ``progress=True`` prints the compaction's stages,
+    a callable receives each line); ``d50=0`` keeps the sizes as given. With
     ``output`` the D-file is written (``OUTPUT_001`` … for a series).
 
     Returns
@@ -178,7 +179,7 @@ def pack(
         chi1_tol=packing.DEFAULT_CHI1_TOL if chi1_tol is None else chi1_tol,
         fix_rotation=fix_rotation,
         d50=d50 if d50 and d50 > 0 else None,
-        progress=print if progress else None,
+        progress=progress if callable(progress) else (print if progress else None),
     )
     if series is None:
         assembly, report = packing.pack(shape, n, seed=seed, **options)

@@ -360,9 +360,7 @@ class _Shape:
 
 
 def _load_shape(name: str, aspect: AspectDistribution | None, beta: float | None) -> _Shape:
-    from oval_core.api import Registry
-
-    from oval_core.api import check_dfile_shape
+    from oval_core.api import Registry, check_dfile_shape
 
     plugin = Registry().load("shape", name)
     kshape = int(getattr(plugin, "kshape", 0) or 0)
@@ -1727,30 +1725,17 @@ def pack_command(
     attributes of the manual's Table 5 are printed.
     """
 
+    from oval_core.api import pack as api_pack
+
     def progress(message: str) -> None:
         click.echo(message, err=True)
 
-    options = dict(
-        sizes=size_dist,
-        aspect=aspect,
-        beta=beta,
-        dim_ratio=dim_ratio,
-        target_void_ratio=target_void_ratio,
-        target_pressure=target_pressure,
-        target_overlap=target_overlap,
-        friction=friction,
-        rmsvel=rmsvel,
-        chi1_tol=chi1_tol,
-        fix_rotation=fix_rotation,
-        d50=d50 if d50 > 0 else None,
-        progress=None if quiet else progress,
-    )
-    if count == 1:
-        results = [pack(shape, n, seed=seed, **options)]
-        paths = [Path(output)]
-    else:
-        results = series(shape, n, count, seed=seed, **options)
-        paths = series_paths(output, count)
-    for path, (assembly, report) in zip(paths, results, strict=True):
-        write_pack(path, assembly)
-        click.echo(format_report(path, report))
+    # the Python API's oval.pack is the one implementation
+    made = api_pack(shape, n, output=output, series=None if count == 1 else count,
+                    size_dist=size_dist, d50=d50, aspect=aspect, beta=beta,
+                    dim_ratio=dim_ratio, target_void_ratio=target_void_ratio,
+                    target_pressure=target_pressure, target_overlap=target_overlap,
+                    friction=friction, rmsvel=rmsvel, chi1_tol=chi1_tol, seed=seed,
+                    fix_rotation=fix_rotation, progress=False if quiet else progress)  # fmt: skip
+    for packed in made if isinstance(made, list) else [made]:
+        click.echo(format_report(packed.path, packed.report))
