@@ -272,3 +272,27 @@ def test_periodic_plots_draw_no_walls(tmp_path):
     for kind in ("part_posn", "contact_forc"):
         svg = _svg(gfile, kind, tmp_path)
         assert _layer(svg, "walls") is None
+
+
+def test_a_closed_3d_box_lists_its_wall_contacts(tmp_path):
+    """Spheres in a closed 3D box (iflexc = 99): one sphere in a corner
+    touches three walls; Fw's 3D lines name each, Fb ends with nwall."""
+    from conftest import spheres
+
+    from oval_plugins.writer_ffiles import FW_3D, line_width, read_fb, read_fw
+
+    sc = scene(spheres([0.5, 0.5], [[0.6, 0.6, 0.6], [1.5, 1.5, 1.5]], np.diag([3.0, 3.0, 3.0])),
+               [fixed(3000, 1.0, ipts=3000, iflexc=99), fixed(1, 1.0, ipts=1, imicro=1)],
+               writers=["ffiles"], pcrit=(0.3, 0.3, 0.0))  # fmt: skip
+    # gravity into the corner at the origin: the first sphere settles there, the
+    # second on it along the diagonal, clear of every wall
+    sc.plugins["body"] = "gravity"
+    sc.plugin_params["body.gravity"] = {"g": [-1.0e-3, -1.0e-3, -1.0e-3]}
+    Run(sc, out_dir=tmp_path).run()
+    lines = (tmp_path / "Fw002test").read_text().splitlines()
+    assert len(lines) == 3 and all(len(line) == line_width(FW_3D) for line in lines)
+    fw = read_fw(tmp_path / "Fw002test")
+    assert fw["V1"].tolist() == [1, 1, 1]
+    assert sorted(fw["wall"].tolist()) == ["x1lo", "x2lo", "x3lo"]
+    assert np.abs(fw["c_eta"]).sum(axis=0) == pytest.approx([1.0, 1.0, 1.0])
+    assert read_fb(tmp_path / "Fb002test")["nwall"].tolist() == [3, 0]
