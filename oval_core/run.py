@@ -989,12 +989,12 @@ class Run:
             spin = self.omega[:, 2] + self.torque[:, 2] * (0.5 * self.dt / self.inertia[:, 2])
             rotational = 0.5 * np.sum(self.inertia[:, 2] * spin**2)
         else:
-            spin = self._body_frame(self.omega) + self._body_frame(self.torque) * (
+            spin = self.body_frame(self.omega) + self.body_frame(self.torque) * (
                 0.5 * self.dt / self.inertia)  # fmt: skip
             rotational = 0.5 * np.sum(self.inertia * spin**2)
         acc[A_KIN] = 0.5 * np.sum(self.mass * np.sum(vel**2, axis=1)) + rotational
 
-    def _body_frame(self, vectors: np.ndarray) -> np.ndarray:
+    def body_frame(self, vectors: np.ndarray) -> np.ndarray:
         """World vectors (n, 3) as the components along each body's principal
         axes, where the moments ``inertia`` hold: Rᵀv with R the orientation
         (body → world), for a shape with its own (aspherical) integrator, so
@@ -1234,7 +1234,7 @@ class Run:
             # the kinetic energy the run starts with (rmsvel, or velocities a
             # caller set), for the energy balance and the runaway guard
             kinetic = 0.5 * np.sum(self.mass * np.sum(self.vel**2, axis=1))
-            kinetic += 0.5 * np.sum(self.inertia * self._body_frame(self.omega) ** 2)
+            kinetic += 0.5 * np.sum(self.inertia * self.body_frame(self.omega) ** 2)
             self.knrgy0 = float(kinetic) / self.V0
         resume = self.resume_point
         self._last_checkpoint = (time.perf_counter(), self.step_count)

@@ -136,5 +136,5 @@ def test_spheres_take_the_world_components_as_they_are():
                     assembly=assembly,
                     plugins={"shape": "sphere", "contact": "linear", "boundary": "periodic",
                              "control": "servo", "writers": []}))  # fmt: skip
-    assert run._body_frame(run.omega) is run.omega
-    assert run._body_frame(run.torque) is run.torque
+    assert run.body_frame(run.omega) is run.omega
+    assert run.body_frame(run.torque) is run.torque

@@ -162,11 +162,13 @@ def present_energy(run, record: dict) -> float:
     """
     vel = run.vel + 0.5 * run.dt * run.force / run.mass[:, None]
     kinetic = 0.5 * np.sum(run.mass * np.sum(vel[:, : run.dim] ** 2, axis=1))
-    axes = [2] if run.dim == 2 else [0, 1, 2]
-    for a in axes:
-        inertia = run.inertia[:, a]
-        omega = run.omega[:, a] + 0.5 * run.dt * run.torque[:, a] / inertia
-        kinetic += 0.5 * np.sum(inertia * omega**2)
+    if run.dim == 2:
+        omega = run.omega[:, 2] + 0.5 * run.dt * run.torque[:, 2] / run.inertia[:, 2]
+        kinetic += 0.5 * np.sum(run.inertia[:, 2] * omega**2)
+    else:
+        # along each body's principal axes, where the moments hold (ovoids)
+        omega = run.body_frame(run.omega) + 0.5 * run.dt * run.body_frame(run.torque) / run.inertia
+        kinetic += 0.5 * np.sum(run.inertia * omega**2)
     return kinetic / run.V0 + record["pnrgy"]
 
 
