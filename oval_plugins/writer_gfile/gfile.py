@@ -8,8 +8,9 @@ design's choice for the binary legacy files), holding one
 :func:`oval_core.analysis.snapshot`: everything a plot of one state needs
 (particle positions, orientations and shapes, contacts with forces, branch
 vectors, normals and sliding, the cell, stress, D50, the fabric, the
-cumulative energies and, in 2D, the particle graph with its DCEL). Rate
-plots difference two G-files. The schema is in docs/micro.md.
+cumulative energies, in 2D the particle graph with its DCEL and, with
+rigid walls, the walls and their contacts). Rate plots difference two
+G-files. The schema is in docs/micro.md (the walls in docs/formats.md).
 """
 
 from __future__ import annotations
