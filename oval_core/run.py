@@ -688,10 +688,13 @@ class Run:
             inertia = np.sum(mass * (r[:, 0] ** 2 + r[:, 1] ** 2)) + np.sum(moment[:, 2])
             omega = np.array([0.0, 0.0, total / inertia])
         else:
-            total = np.sum(mass[:, None] * np.cross(r, vel), axis=0) + np.sum(moment * spin, axis=0)
+            # each spin's inertia in world axes, R I Rᵀ (aspherical bodies)
+            spins = self.world_inertia()
+            total = np.sum(mass[:, None] * np.cross(r, vel), axis=0)
+            total += np.einsum("njk,nk->j", spins, spin)
             tensor = np.eye(3) * np.sum(mass * np.einsum("ij,ij->i", r, r))
             tensor -= np.einsum("i,ij,ik->jk", mass, r, r)
-            tensor += np.diag(np.sum(moment, axis=0))
+            tensor += spins.sum(axis=0)
             omega = np.linalg.solve(tensor, total)
         vel -= np.cross(omega, r)
         spin -= omega
@@ -993,6 +996,18 @@ class Run:
                 0.5 * self.dt / self.inertia)  # fmt: skip
             rotational = 0.5 * np.sum(self.inertia * spin**2)
         acc[A_KIN] = 0.5 * np.sum(self.mass * np.sum(vel**2, axis=1)) + rotational
+
+    def world_inertia(self) -> np.ndarray:
+        """Each body's inertia tensor in world axes, R I Rᵀ (n, 3, 3), from
+        the principal moments ``inertia`` (per unit of what ``inertia``
+        holds) and the orientations; diagonal for disks and spheres."""
+        if self.dim == 2 or self.shape.rotation in ("planar", "isotropic"):
+            tensors = np.zeros((self.n, 3, 3))
+            tensors[:, [0, 1, 2], [0, 1, 2]] = self.inertia
+            return tensors
+        # the columns of Rᵀ: each world axis in body components
+        rt = np.stack([self.body_frame(np.tile(axis, (self.n, 1))) for axis in np.eye(3)], axis=2)
+        return np.einsum("nkj,nk,nkl->njl", rt, self.inertia, rt)
 
     def body_frame(self, vectors: np.ndarray) -> np.ndarray:
         """World vectors (n, 3) as the components along each body's principal
