@@ -34,6 +34,15 @@ Shape — ``pair_contact(params, orient, i, j, bx, by, bz)``
     ``rcurv`` the effective radius of curvature (for Hertz); ``overlap`` > 0
     when touching (the approach of the surfaces along ``n``).
 
+Shape, with per-contact geometry history — ``pair_contact_history(params,
+orient, i, j, bx, by, bz, hist, e, column)``
+    For a shape whose ``geometry_history`` is G > 0: the same tuple as
+    ``pair_contact``, with the contact's own columns ``hist[e, column:column
+    + G]`` of the history block to read and update in place (e.g. a warm
+    start of an iteration). The core clears them when the contact opens and
+    a new contact starts with zeros; restart files carry them. Shapes that
+    declare none compile exactly as without it.
+
 Shape, against a rigid wall — ``wall_contact(params, orient, i, nx, ny, nz,
 distance)``
     ``n`` is the wall's unit normal pointing into the assembly and
@@ -182,6 +191,10 @@ class ShapePlugin:
     dim = 2
     kernel_module = ""
     rotation = "planar"
+    #: per-contact geometry history columns the shape keeps (0: none); with
+    #: G > 0 the kernel module provides ``pair_contact_history`` and the
+    #: kernel calls it instead of ``pair_contact`` (see the module docstring)
+    geometry_history = 0
     #: number of columns of a particle line in the D-file: the shape's own
     #: numbers, the centre (dim numbers), the orientation numbers
     dfile_columns = 0

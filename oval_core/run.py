@@ -609,6 +609,8 @@ class Run:
             persistent_history=bool(getattr(self.contact, "persistent_history", False)),
             bond_column=int(getattr(self.contact, "bond_column", None) or 0)
             if getattr(self.contact, "bond_column", None) is not None else -1,
+            geometry_history=self.geometry_history,
+            geometry_column=self.geometry_column,
         )
         self.kernel = compose(plan)
         self.bparams = np.ascontiguousarray(self.boundary.parameters(self), dtype=np.float64)
@@ -723,9 +725,9 @@ class Run:
             if count <= capacity:
                 break
             capacity = int(count * 1.3) + 16
-        # the model's history columns, then the core's column of the energy each
-        # contact has dissipated by sliding
-        width = self.contact.history_size + 1
+        # the model's history columns, the shape's geometry history (if any),
+        # then the core's column of the energy each contact has dissipated by sliding
+        width = self.contact.history_size + self.geometry_history + 1
         hist = np.zeros((capacity, width))
         cflag = np.zeros(capacity, dtype=np.int8)
         if not first:
@@ -826,6 +828,16 @@ class Run:
         (for driving a run step by step from Python or a test)."""
         self.ipar[I_GOAL_COMP] = -1
         self.ipar[I_GOAL_STEPS] = int(steps)
+
+    @property
+    def geometry_history(self) -> int:
+        """Columns of per-contact geometry history the shape keeps in ``hist``."""
+        return int(getattr(self.shape, "geometry_history", 0) or 0)
+
+    @property
+    def geometry_column(self) -> int:
+        """The first of them in ``hist``, after the contact model's (−1: none)."""
+        return int(self.contact.history_size) if self.geometry_history > 0 else -1
 
     # -------------------------------------------------------------- reporting
     def contact_dissipation(self) -> np.ndarray:
@@ -978,7 +990,11 @@ class Run:
         if self.reach > 0.0 and getattr(self.contact, "persistent_history", False):
             self.hist[: self.n_candidates, -1][opened] = 0.0
         else:
-            self.hist[: self.n_candidates][opened] = 0.0
+            # the shape's geometry history is its own: the next cycle keeps it
+            columns = np.ones(self.hist.shape[1], dtype=bool)
+            if self.geometry_column >= 0:
+                columns[self.geometry_column : self.geometry_column + self.geometry_history] = False
+            self.hist[: self.n_candidates][np.ix_(opened, columns)] = 0.0
         pending = acc[A_PENDING : A_PENDING + 9].reshape(3, 3)
         self.snapshot_acc = acc
         # with walls the boundary work is the power of the moments' stress (see

@@ -47,6 +47,38 @@ def test_ovoid_restart_continues_bit_for_bit(tmp_path):
         assert np.array_equal(a[name], b[name]), name
 
 
+def test_ovoid_cfile_without_geometry_history_still_restarts(tmp_path):
+    """A C-file written before shape.ovoid kept each contact's last normal (its
+    history one model column block plus the core's last column) is read with
+    those columns empty, a cold start, and the dissipation column in place."""
+    import h5py
+
+    startfile = reference_startfile("DOblate_1800")
+    whole = Run(scene_from_legacy(runfile(tmp_path, "Whole", first=4.0, second=4.0,
+                                          idump=(1, 0)), startfile),
+                out_dir=tmp_path / "whole")  # fmt: skip
+    whole.scene.plugins["writers"] = []
+    whole.run()
+    cfile = tmp_path / "whole" / "C001-Whole"
+    with h5py.File(cfile, "r+") as h5:
+        hist = h5["state"]["hist"][()]
+        column = whole.geometry_column
+        assert column >= 0 and np.any(hist[:, column : column + 3] != 0.0)
+        old = np.delete(hist, np.s_[column : column + 3], axis=1)
+        del h5["state"]["hist"]
+        h5["state"]["hist"] = old
+    params, segments = read_runfile(tmp_path / "Whole")
+    params.istart = 3
+    write_runfile(tmp_path / "Rest", params, segments[1:])
+    rest = Run(scene_from_legacy(tmp_path / "Rest", cfile), out_dir=tmp_path / "rest")
+    assert rest.hist.shape == hist.shape
+    assert np.all(rest.hist[:, column : column + 3] == 0.0)
+    assert np.array_equal(rest.hist[:, -1], hist[:, -1])
+    assert np.array_equal(rest.hist[:, :column], hist[:, :column])
+    rest.run()
+    assert rest.n_contacts > 0
+
+
 def test_ovoid_ffiles_follow_section_10_7(tmp_path):
     """Fb: w, ratio, x, γ1 γ2 in degrees (as the D-file), θ; Fc: the arm r_i
     to the contact point and the unit normal c_eta of every contact."""
@@ -138,4 +170,4 @@ def test_ovoid_gfile_and_archive_keep_orientation_and_sweep(tmp_path):
     columns = gfile["particles"]["fb_columns"]
     assert np.array_equal(columns[:, 1], run.shape_data.params[:, 1])  # the ratio
     archive = read_archive(archive_path(run))
-    assert np.all(archive["macro"]["sweep"] > 1.0)
+    assert np.all(archive["macro"]["sweep"] >= 1.0)  # warm starts: often one sweep each

@@ -311,6 +311,12 @@ def restore(run, restart: dict) -> None:
             file=restart["path"],
         )
     arrays = _restore_walls(run, restart)
+    hist = arrays.get("hist")
+    if hist is not None and hist.shape[1] < run.hist.shape[1]:
+        # written before the shape kept geometry history (its columns sit before
+        # the core's last): they start empty, a cold start of each contact
+        missing = np.zeros((hist.shape[0], run.hist.shape[1] - hist.shape[1]))
+        arrays["hist"] = np.concatenate([hist[:, :-1], missing, hist[:, -1:]], axis=1)
     resume = bool(restart.get("resume"))
     for name, value in arrays.items():
         if resume:

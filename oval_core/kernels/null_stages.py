@@ -1,8 +1,9 @@
 """Empty stages, composed when a scene selects no plugin for them.
 
 The composed kernel does not even call them (``HAS_BODY``, ``HAS_WALLS`` and
-``HAS_REACH`` are False), so a scene without body forces or walls pays nothing for those
-stages; they exist so that the composed module's names are always defined.
+``HAS_REACH`` are False, ``GEOMETRY_HISTORY`` 0), so a scene without body
+forces or walls pays nothing for those stages; they exist so that the
+composed module's names are always defined.
 """
 
 from numba import njit
@@ -29,4 +30,10 @@ def wall_contact(params, orient, i, nx, ny, nz, distance):
 @njit(cache=True)
 def pair_gap(params, orient, i, j, bx, by, bz):
     """No reach: never called (the shape's ``pair_contact`` is)."""
+    return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+
+
+@njit(cache=True)
+def pair_contact_history(params, orient, i, j, bx, by, bz, hist, e, column):
+    """No geometry history: never called (the shape's ``pair_contact`` is)."""
     return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0

@@ -97,7 +97,9 @@ from oval_core.kernels.slots import (
 # --- composed imports: replaced per scene by oval_core.compose ---
 # rotate, contact_force, reset_history, pair_contact, pair_gap, branch_vector,
 # boundary_interactions, wall_planes, wall_contact, body_forces, cell_rate,
-# DIM, HAS_BODY, HAS_WALLS, HAS_REACH, PERSISTENT_HISTORY, BOND_COLUMN
+# pair_contact_history,
+# DIM, HAS_BODY, HAS_WALLS, HAS_REACH, PERSISTENT_HISTORY, BOND_COLUMN,
+# GEOMETRY_HISTORY, GEOMETRY_COLUMN
 # --- end of composed imports ---
 
 # IEEE-safe fast-math: allow contraction and reassociation, keep NaN/Inf
@@ -164,8 +166,16 @@ def relative_velocity(vel, omega, i, j, bx, by, bz, lg, aix, aiy, aiz, ajx, ajy,
 
 @njit(cache=True, fastmath=FAST)
 def open_contact(contacts, e, dissipation):
-    """A contact that opened loses its history and its recorded forces."""
-    reset_history(contacts.hist, e)
+    """A contact that opened loses its history and its recorded forces (not
+    the shape's geometry history: that is the shape's, whatever the model's
+    reset clears; outputs, which evaluate on a copy, keep it too)."""
+    if GEOMETRY_HISTORY > 0:
+        # a copy only when a contact opens; a model's reset may clear its whole row
+        kept = contacts.hist[e, GEOMETRY_COLUMN : GEOMETRY_COLUMN + GEOMETRY_HISTORY].copy()
+        reset_history(contacts.hist, e)
+        contacts.hist[e, GEOMETRY_COLUMN : GEOMETRY_COLUMN + GEOMETRY_HISTORY] = kept
+    else:
+        reset_history(contacts.hist, e)
     contacts.hist[e, dissipation] = 0.0
     contacts.cflag[e] = 0
     contacts.cfn[e] = 0.0
@@ -242,9 +252,15 @@ def pair_contacts(p, c, cell, mparams, fpar, acc, L, need_stiff, need_balance, r
                         open_contact(c, e, dissipation)
                     continue
             else:
-                touching, overlap, nx, ny, nz, aix, aiy, aiz, ajx, ajy, ajz, rcurv = pair_contact(
-                    params, orient, i, j, bx, by, bz
-                )
+                if GEOMETRY_HISTORY > 0:  # a shape that keeps per-contact geometry
+                    touching, overlap, nx, ny, nz, aix, aiy, aiz, ajx, ajy, ajz, rcurv = (
+                        pair_contact_history(params, orient, i, j, bx, by, bz, hist, e,
+                                             GEOMETRY_COLUMN)
+                    )  # fmt: skip
+                else:
+                    touching, overlap, nx, ny, nz, aix, aiy, aiz, ajx, ajy, ajz, rcurv = (
+                        pair_contact(params, orient, i, j, bx, by, bz)
+                    )
                 if not touching:
                     if cflag[e] != 0:
                         open_contact(c, e, dissipation)

@@ -129,6 +129,9 @@ class Ovoid(ShapePlugin):
     kernel_module = "oval_plugins.shape_ovoid.kernels"
     # aspherical bodies need their own integrator (rotation.py)
     rotation = "oval_plugins.shape_ovoid.rotation:rotate_ovoid"
+    #: each contact's last normal, the torus–torus iteration's warm start
+    #: (kernels.GEOMETRY_HISTORY, kept equal by the plugin's tests)
+    geometry_history = 3
     dfile_columns = 7
     orientation_columns = 2
     label = "Ovoid, 3D particles"
@@ -244,8 +247,9 @@ class Ovoid(ShapePlugin):
     @hookimpl(tryfirst=True)
     def oval_output(self, run, record: dict) -> None:
         """OVAL's ``sweep`` (§11): mean Newton sweeps per torus–torus contact,
-        over the contacts now touching (re-solved at this output; the step
-        kernel keeps no count). ``extra`` (the A-file's extra columns) gets
+        over the contacts now touching (re-solved at this output from each
+        contact's warm start, as the step kernel solves it; the kernel keeps
+        no count). ``extra`` (the A-file's extra columns) gets
         ``sweep`` too, ``torus_contacts`` and ``sweep_capped``, the contacts
         where a torus–torus start hit the sweep cap."""
         from oval_core.api import contact_table
@@ -256,8 +260,12 @@ class Ovoid(ShapePlugin):
         first = np.ascontiguousarray(table["i"], dtype=np.int64)
         second = np.ascontiguousarray(table["j"], dtype=np.int64)
         branches = np.ascontiguousarray(table["branch"], dtype=np.float64)
+        starts = None
+        if run.geometry_column >= 0:  # the warm starts the step kernel uses
+            columns = slice(run.geometry_column, run.geometry_column + self.geometry_history)
+            starts = run.hist[np.asarray(table["entry"], dtype=np.int64), columns]
         _touching, torus, sweeps, capped = k.sweep_statistics(
-            run.params_block, run.orient, first, second, branches
+            run.params_block, run.orient, first, second, branches, starts
         )
         record["sweep"] = float(sweeps) / torus if torus else 0.0
         record.setdefault("extra", {})

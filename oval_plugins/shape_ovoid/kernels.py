@@ -66,6 +66,8 @@ P_BOUND = 7  # bounding radius max(w, h)
 P_R_MIN = 8  # the smaller of r_cap and r_torus
 P_HALF_HEIGHT = 9  # axial half-height h
 N_PARAMS = 10
+# per-contact geometry history (the contact's last unit normal, a warm start)
+GEOMETRY_HISTORY = 3
 
 # slack on the span tests: a normal on a splice belongs to both pieces (the
 # surface is C¹ there, so both give the same g)
@@ -373,26 +375,68 @@ def _result(nx, ny, nz, g, pi, pj, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si,
 _APART = (False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
 
+@njit(cache=True, inline="always")
+def _apart_along(nx, ny, nz):
+    """Apart, with the normal n that separates them (g(n) <= 0) where the
+    contract's tuple has the contact normal: :func:`contact_from` hands it
+    to the geometry history, the public functions give ``_APART``."""
+    return (False, 0.0, nx, ny, nz, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+
+
 @njit(cache=True)
 def contact_with_sweeps(params, orient, i, j, bx, by, bz):
     """``pair_contact``'s tuple, then the torus–torus sweeps spent, the kind
     of the contact (0 apart, 1 cap–cap, 2 cap–torus, 3 torus–torus) and
     whether a torus–torus start hit ``SWEEP_CAP`` without converging."""
+    result, sweeps, kind, capped = contact_from(params, orient, i, j, bx, by, bz, 0.0, 0.0, 0.0)
+    return (result if result[0] else _APART), sweeps, kind, capped
+
+
+@njit(cache=True)
+def contact_from(params, orient, i, j, bx, by, bz, wx, wy, wz):
+    """As :func:`contact_with_sweeps`, with the fast path started from the
+    unit normal ``w`` (the pair's normal at the last step: a warm start)
+    instead of b/|b|; ``w`` = 0 starts cold. An apart pair's tuple holds
+    the normal that separated it, where a contact's holds its normal (or 0
+    when the bounding spheres are apart). Any start is safe: only a
+    qualifying critical point with 0 < g < r_min,i + r_min,j is taken
+    as the minimum, and the search of every piece pair (from b/|b| too)
+    remains the fallback."""
     reach = params[i, P_BOUND] + params[j, P_BOUND]
-    d2 = bx * bx + by * by + bz * bz
-    if d2 >= reach * reach or d2 == 0.0:  # bounding spheres apart
+    if bx * bx + by * by + bz * bz >= reach * reach:  # bounding spheres apart
         return _APART, 0, 0, False
+    aix, aiy, aiz, ajx, ajy, ajz, si, sj, limit = _bodies(params, orient, i, j)
+    return _contact(bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si, sj, limit, wx, wy, wz)
+
+
+@njit(cache=True, inline="always")
+def _bodies(params, orient, i, j):
+    """The two axes, the shape tuples (y_cap, r_cap, x_torus, r_torus, cos β)
+    and r_min,i + r_min,j of the pair, as scalars."""
     aix, aiy, aiz = axis_of(orient, i)
     ajx, ajy, ajz = axis_of(orient, j)
     si = (params[i, P_Y_CAP], params[i, P_R_CAP], params[i, P_X_TORUS], params[i, P_R_TORUS],
           params[i, P_COS_BETA])  # fmt: skip
     sj = (params[j, P_Y_CAP], params[j, P_R_CAP], params[j, P_X_TORUS], params[j, P_R_TORUS],
           params[j, P_COS_BETA])  # fmt: skip
+    return aix, aiy, aiz, ajx, ajy, ajz, si, sj, params[i, P_R_MIN] + params[j, P_R_MIN]
+
+
+@njit(cache=True)
+def _contact(bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si, sj, limit, wx, wy, wz):
+    """:func:`contact_from` for bounding spheres that overlap, on scalars
+    only: a call that passes no arrays costs no reference counting, which
+    was a third of the contact stage's time for ovoids."""
+    d2 = bx * bx + by * by + bz * bz
+    if d2 == 0.0:
+        return _APART, 0, 0, False
     d = math.sqrt(d2)
-    nx, ny, nz = bx / d, by / d, bz / d
+    if wx * wx + wy * wy + wz * wz > 0.5:
+        nx, ny, nz = wx, wy, wz  # last step's normal: its g is near the minimum
+    else:
+        nx, ny, nz = bx / d, by / d, bz / d
     if _overlap(nx, ny, nz, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si, sj) <= 0.0:
-        return _APART, 0, 0, False  # b/|b| separates them
-    limit = params[i, P_R_MIN] + params[j, P_R_MIN]
+        return _apart_along(nx, ny, nz), 0, 0, False  # the start separates them
     sweeps = 0
     capped = False
     for _ in range(FAST_TRIES):
@@ -408,14 +452,14 @@ def contact_with_sweeps(params, orient, i, j, bx, by, bz):
             break
         if qualifies:
             if g <= 0.0:
-                return _APART, sweeps, 0, capped
+                return _apart_along(mx, my, mz), sweeps, 0, capped
             if g < limit:  # the global minimum (see the module's docstring)
                 kind = 1 if (pi != TORUS and pj != TORUS) else (3 if pi == pj else 2)
                 return (_result(mx, my, mz, g, pi, pj, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz,
                                 si, sj), sweeps, kind, capped)  # fmt: skip
             break  # deep: search every piece pair
         if _overlap(mx, my, mz, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si, sj) <= 0.0:
-            return _APART, sweeps, 0, capped
+            return _apart_along(mx, my, mz), sweeps, 0, capped
         nx, ny, nz = mx, my, mz
     return _all_pieces(nx, ny, nz, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si, sj, d, sweeps,
                        capped)  # fmt: skip
@@ -451,8 +495,10 @@ def _all_pieces(nx, ny, nz, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si, sj, d,
             capped = True
         if qualifies and (not found or g < best_g):
             found, best_g, bnx, bny, bnz, bpi, bpj = True, g, mx, my, mz, TORUS, TORUS
-    if not found or best_g <= 0.0:
+    if not found:
         return _APART, sweeps, 0, capped
+    if best_g <= 0.0:  # a qualifying critical point with g <= 0 separates them
+        return _apart_along(bnx, bny, bnz), sweeps, 0, capped
     kind = 1 if (bpi != TORUS and bpj != TORUS) else (3 if bpi == bpj else 2)
     return (_result(bnx, bny, bnz, best_g, bpi, bpj, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz,
                     si, sj), sweeps, kind, capped)  # fmt: skip
@@ -468,23 +514,59 @@ def pair_contact(params, orient, i, j, bx, by, bz):
     reach = params[i, P_BOUND] + params[j, P_BOUND]
     if bx * bx + by * by + bz * bz >= reach * reach:
         return _APART
-    result, _sweeps, _kind, _capped = contact_with_sweeps(params, orient, i, j, bx, by, bz)
+    aix, aiy, aiz, ajx, ajy, ajz, si, sj, limit = _bodies(params, orient, i, j)
+    result, _sweeps, _kind, _capped = _contact(bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si, sj,
+                                               limit, 0.0, 0.0, 0.0)  # fmt: skip
+    return result if result[0] else _APART
+
+
+@njit(cache=True, inline="always")
+def pair_contact_history(params, orient, i, j, bx, by, bz, hist, e, column):
+    """:func:`pair_contact` with the pair's geometry history (the shape
+    declares ``geometry_history = GEOMETRY_HISTORY``): ``hist[e, column:
+    column + 3]`` holds the unit normal that decided this pair at its last
+    solve — the contact normal while touching, a separating normal while
+    apart — or 0 (a new pair). The solve starts from it: an apart pair is
+    mostly answered by g at that normal alone, a touching one saves most
+    torus–torus Newton sweeps (its normal turns little in a step). The
+    normal found is written back."""
+    reach = params[i, P_BOUND] + params[j, P_BOUND]
+    if bx * bx + by * by + bz * bz >= reach * reach:
+        return _APART
+    aix, aiy, aiz, ajx, ajy, ajz, si, sj, limit = _bodies(params, orient, i, j)
+    result, _sweeps, _kind, _capped = _contact(bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si, sj,
+                                               limit, hist[e, column], hist[e, column + 1],
+                                               hist[e, column + 2])  # fmt: skip
+    if result[2] != 0.0 or result[3] != 0.0 or result[4] != 0.0:
+        hist[e, column], hist[e, column + 1], hist[e, column + 2] = result[2], result[3], result[4]
+    if not result[0]:
+        return _APART
     return result
 
 
-@njit(cache=True)
-def sweep_statistics(params, orient, first, second, branches):
+def sweep_statistics(params, orient, first, second, branches, starts=None):
     """For the contacts (first[k], second[k]) with branch vectors
     ``branches[k]``: (touching, torus–torus contacts, their sweeps, contacts
-    where a torus–torus start hit the sweep cap)."""
+    where a torus–torus start hit the sweep cap). ``starts[k]`` (k, 3) is
+    each contact's warm start (its geometry history; rows of 0 start cold);
+    without it every contact starts cold."""
+    if starts is None:
+        starts = np.zeros((first.shape[0], 3))
+    return _sweep_statistics(params, orient, first, second, branches,
+                             np.ascontiguousarray(starts, dtype=np.float64))  # fmt: skip
+
+
+@njit(cache=True)
+def _sweep_statistics(params, orient, first, second, branches, starts):
     touching = 0
     torus = 0
     sweeps = 0
     capped = 0
     for k in range(first.shape[0]):
-        result, spent, kind, hit = contact_with_sweeps(params, orient, first[k], second[k],
-                                                       branches[k, 0], branches[k, 1],
-                                                       branches[k, 2])  # fmt: skip
+        result, spent, kind, hit = contact_from(
+            params, orient, first[k], second[k], branches[k, 0], branches[k, 1], branches[k, 2],
+            starts[k, 0], starts[k, 1], starts[k, 2],
+        )  # fmt: skip
         if result[0]:
             touching += 1
         if kind == 3:
