@@ -12,6 +12,7 @@ naming the same object instead.
 from __future__ import annotations
 
 import importlib.util
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -19,8 +20,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+DISTRIBUTION = Path(__file__).resolve().parents[1]
 if importlib.util.find_spec("oval_contact_bond") is None:
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+    sys.path.insert(0, str(DISTRIBUTION))
 
 import oval_core.api as oval  # noqa: E402
 from oval_core.api import Assembly, Scene, Segment  # noqa: E402
@@ -42,8 +44,6 @@ def found(tmp_path_factory):
                                       'target = "oval_contact_bond:plugin"\n')  # fmt: skip
     patch = pytest.MonkeyPatch()
     patch.setenv("OVAL_PLUGINS_PATH", str(folder))
-    # a subprocess (the command-line test) must import the package too
-    patch.setenv("PYTHONPATH", str(Path(__file__).resolve().parents[1]), prepend=":")
     yield
     patch.undo()
 
@@ -161,14 +161,18 @@ def test_the_command_line_selects_it_and_refuses_a_misspelt_parameter(packed, tm
                                                  igoal=70, finalv=100.0, ipts=50)])  # fmt: skip
     command = [sys.executable, "-m", "oval_core.cli", "run", str(runfile), str(start),
                "--with", KEY, "--out", str(tmp_path / "out")]  # fmt: skip
+    # the command imports the package (and, from a plain checkout, finds it as
+    # this process does: by its manifest, or the metadata beside the package)
+    path = os.pathsep.join([str(DISTRIBUTION), os.environ.get("PYTHONPATH", "")])
+    env = {**os.environ, "PYTHONPATH": path}
     done = subprocess.run([*command, "--param", f"{KEY}.strength=5e-4"], capture_output=True,
-                          text=True)  # fmt: skip
+                          text=True, env=env)  # fmt: skip
     assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
     assert (tmp_path / "out" / "BStretch").exists()
     typo = subprocess.run([*command, "--overwrite", "--param", f"{KEY}.strenght=5e-4"],
-                          capture_output=True, text=True)  # fmt: skip
+                          capture_output=True, text=True, env=env)  # fmt: skip
     assert typo.returncode == 2
     assert "did you mean strength?" in typo.stderr and len(typo.stderr.strip().splitlines()) == 1
     bad = subprocess.run([*command, "--overwrite", "--param", f"{KEY}.bonding=5"],
-                         capture_output=True, text=True)  # fmt: skip
+                         capture_output=True, text=True, env=env)  # fmt: skip
     assert bad.returncode == 2 and "bonding" in bad.stderr
