@@ -62,9 +62,9 @@ def test_ovoid_cfile_without_geometry_history_still_restarts(tmp_path):
     cfile = tmp_path / "whole" / "C001-Whole"
     with h5py.File(cfile, "r+") as h5:
         hist = h5["state"]["hist"][()]
-        column = whole.geometry_column
-        assert column >= 0 and np.any(hist[:, column : column + 3] != 0.0)
-        old = np.delete(hist, np.s_[column : column + 3], axis=1)
+        column, width = whole.geometry_column, whole.geometry_history
+        assert column >= 0 and np.any(hist[:, column : column + width] != 0.0)
+        old = np.delete(hist, np.s_[column : column + width], axis=1)
         del h5["state"]["hist"]
         h5["state"]["hist"] = old
     params, segments = read_runfile(tmp_path / "Whole")
@@ -72,7 +72,7 @@ def test_ovoid_cfile_without_geometry_history_still_restarts(tmp_path):
     write_runfile(tmp_path / "Rest", params, segments[1:])
     rest = Run(scene_from_legacy(tmp_path / "Rest", cfile), out_dir=tmp_path / "rest")
     assert rest.hist.shape == hist.shape
-    assert np.all(rest.hist[:, column : column + 3] == 0.0)
+    assert np.all(rest.hist[:, column : column + width] == 0.0)
     assert np.array_equal(rest.hist[:, -1], hist[:, -1])
     assert np.array_equal(rest.hist[:, :column], hist[:, :column])
     rest.run()

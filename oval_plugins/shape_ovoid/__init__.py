@@ -129,9 +129,9 @@ class Ovoid(ShapePlugin):
     kernel_module = "oval_plugins.shape_ovoid.kernels"
     # aspherical bodies need their own integrator (rotation.py)
     rotation = "oval_plugins.shape_ovoid.rotation:rotate_ovoid"
-    #: each contact's last normal, the torus–torus iteration's warm start
-    #: (kernels.GEOMETRY_HISTORY, kept equal by the plugin's tests)
-    geometry_history = 3
+    #: each pair's last normal, the warm start of its solve, and whether it
+    #: was a contact's (kernels.GEOMETRY_HISTORY)
+    geometry_history = k.GEOMETRY_HISTORY
     dfile_columns = 7
     orientation_columns = 2
     label = "Ovoid, 3D particles"

@@ -66,8 +66,9 @@ P_BOUND = 7  # bounding radius max(w, h)
 P_R_MIN = 8  # the smaller of r_cap and r_torus
 P_HALF_HEIGHT = 9  # axial half-height h
 N_PARAMS = 10
-# per-contact geometry history (the contact's last unit normal, a warm start)
-GEOMETRY_HISTORY = 3
+# per-contact geometry history: the pair's last unit normal (a warm start) and
+# whether it was a contact's (1) or one that separated the pair (-1; 0: none)
+GEOMETRY_HISTORY = 4
 
 # slack on the span tests: a normal on a splice belongs to both pieces (the
 # surface is C¹ there, so both give the same g)
@@ -76,8 +77,9 @@ FAST_TRIES = 4
 SWEEP_CAP = 40  # torus–torus Newton sweeps before giving up on a start
 SWEEP_TOL = 1e-14  # a Newton step below this (radians) has converged
 # after a full Newton step below this (radians) the normal is left ~ its square
-# (1e-12) from the minimum, and g ~ its fourth power: stop there
-SWEEP_DONE = 1e-6
+# (1e-10) from the minimum, and g ~ its fourth power: stop there (a warm start
+# is 1e-6–1e-5 rad from the new normal: one sweep)
+SWEEP_DONE = 1e-5
 MAX_STEP = 0.5  # radians: the longest Newton step on the sphere
 
 # pieces
@@ -388,15 +390,18 @@ def contact_with_sweeps(params, orient, i, j, bx, by, bz):
     """``pair_contact``'s tuple, then the torus–torus sweeps spent, the kind
     of the contact (0 apart, 1 cap–cap, 2 cap–torus, 3 torus–torus) and
     whether a torus–torus start hit ``SWEEP_CAP`` without converging."""
-    result, sweeps, kind, capped = contact_from(params, orient, i, j, bx, by, bz, 0.0, 0.0, 0.0)
+    result, sweeps, kind, capped = contact_from(params, orient, i, j, bx, by, bz, 0.0, 0.0, 0.0,
+                                                0.0)  # fmt: skip
     return (result if result[0] else _APART), sweeps, kind, capped
 
 
 @njit(cache=True)
-def contact_from(params, orient, i, j, bx, by, bz, wx, wy, wz):
+def contact_from(params, orient, i, j, bx, by, bz, wx, wy, wz, touched):
     """As :func:`contact_with_sweeps`, with the fast path started from the
     unit normal ``w`` (the pair's normal at the last step: a warm start)
-    instead of b/|b|; ``w`` = 0 starts cold. An apart pair's tuple holds
+    instead of b/|b|; ``w`` = 0 starts cold. ``touched`` > 0 says ``w``
+    was a contact's normal: the test whether it separates the pair is then
+    skipped (it seldom does; the solve finds it apart if so). An apart pair's tuple holds
     the normal that separated it, where a contact's holds its normal (or 0
     when the bounding spheres are apart). Any start is safe: only a
     qualifying critical point with 0 < g < r_min,i + r_min,j is taken
@@ -406,7 +411,7 @@ def contact_from(params, orient, i, j, bx, by, bz, wx, wy, wz):
     if bx * bx + by * by + bz * bz >= reach * reach:  # bounding spheres apart
         return _APART, 0, 0, False
     aix, aiy, aiz, ajx, ajy, ajz, si, sj, limit = _bodies(params, orient, i, j)
-    return _contact(bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si, sj, limit, wx, wy, wz)
+    return _contact(bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si, sj, limit, wx, wy, wz, touched)
 
 
 @njit(cache=True, inline="always")
@@ -423,7 +428,7 @@ def _bodies(params, orient, i, j):
 
 
 @njit(cache=True)
-def _contact(bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si, sj, limit, wx, wy, wz):
+def _contact(bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si, sj, limit, wx, wy, wz, touched):
     """:func:`contact_from` for bounding spheres that overlap, on scalars
     only: a call that passes no arrays costs no reference counting, which
     was a third of the contact stage's time for ovoids."""
@@ -435,7 +440,8 @@ def _contact(bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si, sj, limit, wx, wy, wz
         nx, ny, nz = wx, wy, wz  # last step's normal: its g is near the minimum
     else:
         nx, ny, nz = bx / d, by / d, bz / d
-    if _overlap(nx, ny, nz, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si, sj) <= 0.0:
+    if touched <= 0.0 and _overlap(nx, ny, nz, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si,
+                                   sj) <= 0.0:  # fmt: skip
         return _apart_along(nx, ny, nz), 0, 0, False  # the start separates them
     sweeps = 0
     capped = False
@@ -516,7 +522,7 @@ def pair_contact(params, orient, i, j, bx, by, bz):
         return _APART
     aix, aiy, aiz, ajx, ajy, ajz, si, sj, limit = _bodies(params, orient, i, j)
     result, _sweeps, _kind, _capped = _contact(bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si, sj,
-                                               limit, 0.0, 0.0, 0.0)  # fmt: skip
+                                               limit, 0.0, 0.0, 0.0, 0.0)  # fmt: skip
     return result if result[0] else _APART
 
 
@@ -526,19 +532,22 @@ def pair_contact_history(params, orient, i, j, bx, by, bz, hist, e, column):
     declares ``geometry_history = GEOMETRY_HISTORY``): ``hist[e, column:
     column + 3]`` holds the unit normal that decided this pair at its last
     solve — the contact normal while touching, a separating normal while
-    apart — or 0 (a new pair). The solve starts from it: an apart pair is
-    mostly answered by g at that normal alone, a touching one saves most
-    torus–torus Newton sweeps (its normal turns little in a step). The
-    normal found is written back."""
+    apart — or 0 (a new pair), ``hist[e, column + 3]`` 1 or −1 for which.
+    The solve starts from it: an apart pair is mostly answered by g at that
+    normal alone, a touching one takes about one torus–torus Newton sweep
+    instead of three (its normal turns little in a step). The normal found
+    is written back."""
     reach = params[i, P_BOUND] + params[j, P_BOUND]
     if bx * bx + by * by + bz * bz >= reach * reach:
         return _APART
     aix, aiy, aiz, ajx, ajy, ajz, si, sj, limit = _bodies(params, orient, i, j)
-    result, _sweeps, _kind, _capped = _contact(bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si, sj,
-                                               limit, hist[e, column], hist[e, column + 1],
-                                               hist[e, column + 2])  # fmt: skip
+    result, _sweeps, _kind, _capped = _contact(
+        bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si, sj, limit,
+        hist[e, column], hist[e, column + 1], hist[e, column + 2], hist[e, column + 3],
+    )  # fmt: skip
     if result[2] != 0.0 or result[3] != 0.0 or result[4] != 0.0:
         hist[e, column], hist[e, column + 1], hist[e, column + 2] = result[2], result[3], result[4]
+        hist[e, column + 3] = 1.0 if result[0] else -1.0
     if not result[0]:
         return _APART
     return result
@@ -548,10 +557,10 @@ def sweep_statistics(params, orient, first, second, branches, starts=None):
     """For the contacts (first[k], second[k]) with branch vectors
     ``branches[k]``: (touching, torus–torus contacts, their sweeps, contacts
     where a torus–torus start hit the sweep cap). ``starts[k]`` (k, 3) is
-    each contact's warm start (its geometry history; rows of 0 start cold);
-    without it every contact starts cold."""
+    each contact's warm start (its geometry history, GEOMETRY_HISTORY
+    columns; rows of 0 start cold); without it every contact starts cold."""
     if starts is None:
-        starts = np.zeros((first.shape[0], 3))
+        starts = np.zeros((first.shape[0], GEOMETRY_HISTORY))
     return _sweep_statistics(params, orient, first, second, branches,
                              np.ascontiguousarray(starts, dtype=np.float64))  # fmt: skip
 
@@ -565,7 +574,7 @@ def _sweep_statistics(params, orient, first, second, branches, starts):
     for k in range(first.shape[0]):
         result, spent, kind, hit = contact_from(
             params, orient, first[k], second[k], branches[k, 0], branches[k, 1], branches[k, 2],
-            starts[k, 0], starts[k, 1], starts[k, 2],
+            starts[k, 0], starts[k, 1], starts[k, 2], starts[k, 3],
         )  # fmt: skip
         if result[0]:
             touching += 1

@@ -233,3 +233,38 @@ def test_torus_torus_stops_early_only_at_a_separating_normal():
             touching += 1
             assert fast[:3] == full[:3]
     assert early > 100 and touching > 100
+
+
+def test_a_warm_start_finds_the_cold_contact():
+    """contact_from started from a nearby normal (a contact's last one), from
+    a far one or from a stale separating one gives the cold start's contact:
+    the same touching verdict, overlap and normal (the rolling-ball test and
+    the all-pieces fallback hold whatever the start); near the solution the
+    torus–torus iteration takes one sweep. The plugin declares the history."""
+    from oval_plugins.shape_ovoid import kernels as k
+
+    assert plugin.geometry_history == k.GEOMETRY_HISTORY == 4
+    rng = np.random.default_rng(4)
+    poses = shape_poses(SPEC, seed=3, pairs=20, per_pair=25)
+    touching = warm_torus = 0
+    for pose in poses:
+        b = pose.b
+        cold, _sweeps, kind, _capped = contact_with_sweeps(pose.params, pose.orient, 0, 1, *b)
+        near = np.array(cold[2:5]) if cold[0] else b / np.linalg.norm(b)
+        near = near + 1e-6 * rng.normal(size=3)
+        far = rng.normal(size=3)
+        for start, touched in ((near, 1.0), (far, 1.0), (far, -1.0)):
+            is_near = start is near
+            start = start / np.linalg.norm(start)
+            warm, sweeps, warm_kind, _ = k.contact_from(pose.params, pose.orient, 0, 1, *b,
+                                                        *start, touched)  # fmt: skip
+            assert warm[0] == cold[0]
+            if not cold[0]:
+                continue
+            assert warm[1] == pytest.approx(cold[1], rel=1e-9, abs=1e-12)
+            assert np.allclose(warm[2:5], cold[2:5], atol=1e-6)
+            if is_near and kind == 3 and warm_kind == 3:
+                warm_torus += 1
+                assert sweeps <= 2
+        touching += bool(cold[0])
+    assert touching > 100 and warm_torus > 10
