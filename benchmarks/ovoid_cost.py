@@ -13,7 +13,9 @@ interleaved with the spheres, after a first run that compiles), the cost
 per particle-step relative to the spheres, the final chi1 and energy
 residual, the peak stress ratio q/p = (σ22 − (σ11 + σ33)/2)/|mean stress|
 and the strain at the peak, the sweep count (mean Newton sweeps per
-torus–torus contact, §11) and the contacts where a start hit the sweep cap.
+torus–torus contact, §11, over the outputs, the first of them from cold
+starts; ``sweep_last`` the last output's, warm started as the steps are) and
+the contacts where a start hit the sweep cap.
 Not a test: it prints.
 
     python benchmarks/ovoid_cost.py                       # the four samples
@@ -195,6 +197,7 @@ def main(argv=None) -> int:
             "peak_q_over_p": round(peak, 4), "peak_at_strain_percent": round(at, 3),
             "contacts_end": records[-1]["ntacts"],
             "sweep": round(statistics.mean(sweeps), 3) if sweeps else 0.0,
+            "sweep_last": round(sweeps[-1], 3) if sweeps else 0.0,
             "sweep_capped_max": capped,
         }), flush=True)  # fmt: skip
     return 0

@@ -541,10 +541,17 @@ def pair_contact_history(params, orient, i, j, bx, by, bz, hist, e, column):
     if bx * bx + by * by + bz * bz >= reach * reach:
         return _APART
     aix, aiy, aiz, ajx, ajy, ajz, si, sj, limit = _bodies(params, orient, i, j)
+    wx, wy, wz = hist[e, column], hist[e, column + 1], hist[e, column + 2]
+    touched = hist[e, column + 3]
+    if touched < 0.0:
+        # apart at the last solve: mostly still separated by that normal, which
+        # is answered here, inlined, without the call to the solve
+        if _overlap(wx, wy, wz, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si, sj) <= 0.0:
+            return _APART
+        touched = 1.0  # not separating: the solve need not test it again
     result, _sweeps, _kind, _capped = _contact(
-        bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si, sj, limit,
-        hist[e, column], hist[e, column + 1], hist[e, column + 2], hist[e, column + 3],
-    )  # fmt: skip
+        bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si, sj, limit, wx, wy, wz, touched
+    )
     if result[2] != 0.0 or result[3] != 0.0 or result[4] != 0.0:
         hist[e, column], hist[e, column + 1], hist[e, column + 2] = result[2], result[3], result[4]
         hist[e, column + 3] = 1.0 if result[0] else -1.0
