@@ -34,8 +34,10 @@ def site(tmp_path_factory):
 def copy_of_the_docs(tmp_path):
     """docs/ and mkdocs.yml in a scratch folder (the repository is not touched)."""
     shutil.copytree(REPO / "docs", tmp_path / "docs")
-    (tmp_path / "samples").mkdir()
-    shutil.copy(REPO / "samples" / "README.md", tmp_path / "samples" / "README.md")
+    for readme in (REPO / "samples").rglob("README.md"):  # pages link to them
+        copy = tmp_path / readme.relative_to(REPO)
+        copy.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy(readme, copy)
     text = (REPO / "mkdocs.yml").read_text()
     text = text.replace('paths: ["."]', f"paths: [{str(REPO)!r}]")
     (tmp_path / "mkdocs.yml").write_text(text)
