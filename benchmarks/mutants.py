@@ -256,9 +256,9 @@ MUTANTS: tuple[Mutant, ...] = (
     Mutant(
         "restart_without_history",
         "oval_core/formats/restart.py",
-        '"arrays": {name: np.array(getattr(run, name), copy=True) for name in names},',
-        '"arrays": {name: np.array(getattr(run, name), copy=True) * (name != "hist")'
-        " for name in names},",
+        "arrays = {name: np.array(getattr(run, name), copy=True) for name in names}",
+        'arrays = {name: np.array(getattr(run, name), copy=True) * (name != "hist")'
+        " for name in names}",
         (
             f"{PHYS}::test_restart_file_carries_the_tangential_springs",
             "tests/test_restart.py::test_restart_continues_bit_for_bit",
