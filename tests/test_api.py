@@ -271,17 +271,20 @@ def test_pack_s_defaults_are_the_command_s():
     refused the void-ratio target the command reaches with its own default)."""
     import inspect
 
+    import click
+
     from oval_core.apps.pack import DEFAULT_CHI1_TOL, pack_command
 
     api = inspect.signature(oval.pack).parameters
     shared = [p for p in pack_command.params if p.name in api and p.required is False]
+    context = click.Context(pack_command)
     assert {p.name for p in shared} >= {"friction", "rmsvel", "seed", "d50", "target_void_ratio"}
     for option in shared:
         given = api[option.name].default
         # the API says None for "the command's default" where it names the constant
         expected = DEFAULT_CHI1_TOL if option.name == "chi1_tol" and given is None else given
         if option.name != "output":
-            assert option.default == expected, option.name
+            assert option.get_default(context) == expected, option.name
 
 
 def test_plot_is_the_command_s_implementation(api_run, tmp_path):

@@ -1,5 +1,6 @@
 """``oval bench throughput --peer lammps``: oval's figure, the peer's and their ratio."""
 
+import importlib.util
 import shutil
 
 import pytest
@@ -59,9 +60,11 @@ def test_the_peer_s_loop_time_is_read_from_its_log():
         peer_lammps.parse_log("LAMMPS (7 Jan 2022)\nERROR: lost atoms\n")
 
 
-@pytest.mark.skipif(shutil.which("lmp") is None or peer_lammps.peer_dir() is None,
-                    reason="LAMMPS (apt-get install lammps) or ../shared/peers/lammps absent")
+@pytest.mark.skipif(shutil.which("lmp") is None or peer_lammps.peer_dir() is None
+                    or importlib.util.find_spec("scipy") is None,
+                    reason="LAMMPS (apt-get install lammps), ../shared/peers/lammps or scipy "
+                    "(its packing.py converts the D-file) absent")  # fmt: skip
 def test_lammps_runs_the_same_disks():
     row = peer_lammps.run_peer(DCIRCLES, steps=40, mode="oedo", repeat=1)
-    assert "error" not in row, row
+    assert "error" not in row, row.get("error")
     assert row["n"] == 1000 and row["steps"] == 40 and row["particle_steps_per_s"] > 0
