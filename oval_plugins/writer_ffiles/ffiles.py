@@ -483,6 +483,14 @@ def read_fa(path: str | Path) -> dict:
     return out
 
 
+def _layout_by_width(path, width: int, layouts: dict, kind: str):
+    """The layout whose line is ``width`` characters wide; F-files tell 2D,
+    spheres, ovoids and walled runs apart by it."""
+    if width not in layouts:
+        raise ValueError(f"{path}: line width {width} is no {kind} layout ({sorted(layouts)})")
+    return layouts[width]
+
+
 def read_fb(path: str | Path) -> dict[str, np.ndarray]:
     """An Fb-file (2D, 3D spheres or ovoids, told apart by the line width).
 
@@ -495,10 +503,7 @@ def read_fb(path: str | Path) -> dict[str, np.ndarray]:
     for lay in (FB_2D, FB_3D_SPHERE, FB_3D_OVOID):
         layouts[line_width(lay)] = lay
         layouts[line_width(lay) + field_width(NWALL[1])] = lay + (NWALL,)  # a walled run's
-    width = len(lines[0]) if lines else line_width(FB_2D)
-    if width not in layouts:
-        raise ValueError(f"{path}: line width {width} is no Fb layout ({sorted(layouts)})")
-    layout = layouts[width]
+    layout = _layout_by_width(path, len(lines[0]) if lines else line_width(FB_2D), layouts, "Fb")
     data = _read_table(lines, layout)
     if layout[0][0] == "hv":
         data["x"] = _stack(data, "x", 2)
@@ -525,10 +530,7 @@ def read_fc(path: str | Path) -> dict[str, np.ndarray]:
         layouts[line_width(layout) + field_width(TSTAR[1])] = layout + (TSTAR,)
     if not lines:
         return {}
-    width = len(lines[0])
-    if width not in layouts:
-        raise ValueError(f"{path}: line width {width} is no Fc layout ({sorted(layouts)})")
-    layout = layouts[width]
+    layout = _layout_by_width(path, len(lines[0]), layouts, "Fc")
     data = _read_table(lines, layout)
     dim = 2 if layout[2][0] == "F1" else 3
     data["branch"] = _stack(data, "branch", dim)
@@ -548,10 +550,7 @@ def read_fw(path: str | Path) -> dict[str, np.ndarray]:
     layouts = {line_width(lay): lay for lay in (FW_2D, FW_3D)}
     if not lines:
         return {}
-    width = len(lines[0])
-    if width not in layouts:
-        raise ValueError(f"{path}: line width {width} is no Fw layout ({sorted(layouts)})")
-    layout = layouts[width]
+    layout = _layout_by_width(path, len(lines[0]), layouts, "Fw")
     data = _read_table(lines, layout)
     dim = 2 if layout is FW_2D else 3
     for prefix in ("arm", "c_eta", "ft"):
