@@ -176,6 +176,13 @@ def open_contact(contacts, e, dissipation):
         contacts.hist[e, GEOMETRY_COLUMN : GEOMETRY_COLUMN + GEOMETRY_HISTORY] = kept
     else:
         reset_history(contacts.hist, e)
+    clear_contact_record(contacts, e, dissipation)
+
+
+@njit(cache=True, fastmath=FAST)
+def clear_contact_record(contacts, e, dissipation):
+    """What the core keeps of a contact: its flag, recorded forces and the
+    energy it dissipated by sliding."""
     contacts.hist[e, dissipation] = 0.0
     contacts.cflag[e] = 0
     contacts.cfn[e] = 0.0
@@ -190,12 +197,7 @@ def release_contact(contacts, e, dissipation):
     not bonded) but is still within the reach loses its flag and recorded
     forces; its history too, unless the model keeps it (PERSISTENT_HISTORY)."""
     if PERSISTENT_HISTORY:
-        contacts.hist[e, dissipation] = 0.0
-        contacts.cflag[e] = 0
-        contacts.cfn[e] = 0.0
-        contacts.cft[e, 0] = 0.0
-        contacts.cft[e, 1] = 0.0
-        contacts.cft[e, 2] = 0.0
+        clear_contact_record(contacts, e, dissipation)
     else:
         open_contact(contacts, e, dissipation)
 
