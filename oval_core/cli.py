@@ -426,7 +426,11 @@ def bench_command(what, args, steps, repeat, dt_fractions, rates, algoris, durat
 
         if not args:
             raise click.UsageError("bench throughput needs one or more STARTFILEs")
-        for path in args:
+        from oval_core.apps.peer_lammps import resolve_dfile
+
+        for name in args:
+            # a bare name is also looked up among OVAL's samples (../shared)
+            path = str(resolve_dfile(name))
             if peer:
                 result = side_by_side(path, peer, steps=steps, repeat=repeat, ranks=peer_ranks)
             else:

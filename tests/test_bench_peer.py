@@ -68,3 +68,16 @@ def test_lammps_runs_the_same_disks():
     row = peer_lammps.run_peer(DCIRCLES, steps=40, mode="oedo", repeat=1)
     assert "error" not in row, row.get("error")
     assert row["n"] == 1000 and row["steps"] == 40 and row["particle_steps_per_s"] > 0
+
+
+def test_a_bare_name_is_one_of_oval_s_samples(monkeypatch):
+    """The issue's own command names OVAL's samples bare: `oval bench throughput
+    --peer lammps Dcircls_4008_2 Dsphere_1800`."""
+    from conftest import reference_startfile
+
+    reference_startfile("Dcircls_1002_2")  # skip (or fail in CI) without ../shared
+    monkeypatch.setattr(peer_lammps, "find_lmp", lambda: None)
+    result = CliRunner().invoke(main, ["bench", "throughput", "Dcircls_1002_2", "--steps", "20",
+                                       "--repeat", "1", "--peer", "lammps"])  # fmt: skip
+    assert result.exit_code == 0, result.output
+    assert result.output.startswith("Dcircls_1002_2: n=1002 steps=20")
