@@ -70,13 +70,27 @@ def series_dir(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def client():
-    from distributed import Client, LocalCluster
+    from distributed import Client
 
-    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                           dashboard_address=None, env=sweep.THREAD_ENV)  # fmt: skip
+    cluster = sweep.local_cluster(2, 1)  # the embedded cluster `oval sweep` starts
     with Client(cluster) as client_:
         yield client_
     cluster.close()
+
+
+def _worker_setup(dask_worker):
+    return sorted(dask_worker.periodic_callbacks), os.environ.get("OVAL_THREADS")
+
+
+def test_embedded_workers_run_one_kernel_thread_without_the_profiler(client):
+    # the statistical profiler would sample each worker's kernel thread
+    # every 10 ms; the kernel runs one thread per worker
+    setups = client.run(_worker_setup)
+    assert len(setups) == 2
+    for callbacks, threads in setups.values():
+        assert "heartbeat" in callbacks  # a live worker's callbacks are listed
+        assert "profile" not in callbacks and "profile-cycle" not in callbacks
+        assert threads == "1"
 
 
 def _kill_a_worker_mid_task(client, out: Path, deadline: float) -> tuple[int, str]:

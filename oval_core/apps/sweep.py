@@ -46,6 +46,7 @@ import re
 import shutil
 import socket
 import tempfile
+import threading
 import time
 import tomllib
 import uuid
@@ -86,6 +87,7 @@ __all__ = [
 #: the environment of a worker process: one kernel thread each, so that
 #: workers × threads never oversubscribes the cores
 THREAD_ENV = {
+    "OVAL_THREADS": "1",
     "NUMBA_NUM_THREADS": "1",
     "OMP_NUM_THREADS": "1",
     "MKL_NUM_THREADS": "1",
@@ -889,6 +891,21 @@ class Progress:
     dashboard: str | None = None
 
 
+#: Dask settings of the embedded cluster, where every core runs a kernel:
+#: the workers' statistical profiler samples the running thread's Python
+#: stack every 10 ms, which cannot see into a numba kernel and took 7-15 %
+#: more worker CPU time in a sweep of LoadComp runs; the event-loop tick,
+#: the memory monitor and the system monitor sample less often (an idle
+#: 2-worker cluster took 6.5 % of a core, now 2 %). A cluster reached with
+#: ``--scheduler`` keeps its own configuration.
+EMBEDDED_CONFIG = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "100ms",
+    "distributed.worker.memory.monitor-interval": "1s",
+    "distributed.admin.system-monitor.interval": "2s",
+}
+
+
 def usable_cores() -> int:
     try:
         return len(os.sched_getaffinity(0))
@@ -901,6 +918,7 @@ def local_cluster(workers: int = 0, threads: int = 1):
     (0 = cores // threads) of ``threads`` kernel threads each."""
     import importlib.util
 
+    import dask
     from distributed import LocalCluster
 
     n = workers or max(1, usable_cores() // threads)
@@ -908,8 +926,10 @@ def local_cluster(workers: int = 0, threads: int = 1):
     dashboard = None  # the dashboard needs bokeh
     if importlib.util.find_spec("bokeh") is not None:
         dashboard = ":8787" if _port_free(8787) else ":0"  # Dask's usual port, else any
-    return LocalCluster(n_workers=n, threads_per_worker=threads, processes=True, env=env,
-                        dashboard_address=dashboard)  # fmt: skip
+    # the workers' nannies pass this configuration on to the workers
+    with dask.config.set(EMBEDDED_CONFIG):
+        return LocalCluster(n_workers=n, threads_per_worker=threads, processes=True, env=env,
+                            dashboard_address=dashboard)  # fmt: skip
 
 
 def _port_free(port: int) -> bool:
@@ -946,8 +966,15 @@ def _gather(client, spec: SweepSpec, todo: list[Task], results: dict, state: Pro
     task_of = {future.key: task for future, task in zip(futures, todo, strict=True)}
     pending = set(futures)
     started = time.monotonic()
+    slots = max(1, sum(client.nthreads().values()))
+    prepared = False
     try:
         while pending:
+            if not prepared and len(pending) < slots:
+                # a core is free from now on: load the dataset's modules
+                # (about a second) there instead of after the last task
+                prepared = True
+                threading.Thread(target=_import_dataset_modules, daemon=True).start()
             try:
                 done, _ = wait(list(pending), timeout=0.5, return_when="FIRST_COMPLETED")
             except TimeoutError:
@@ -976,6 +1003,14 @@ def _gather(client, spec: SweepSpec, todo: list[Task], results: dict, state: Pro
     except BaseException:
         client.cancel(list(pending))
         raise
+
+
+def _import_dataset_modules() -> None:
+    try:
+        import h5netcdf  # noqa: F401
+        import xarray  # noqa: F401
+    except ImportError:  # write_outputs says what to install
+        pass
 
 
 def _future_error(future) -> str:
