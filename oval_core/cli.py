@@ -157,6 +157,15 @@ def apply_params(scene, settings) -> None:
         scene.plugin_params.setdefault(plugin, {})[key] = value
 
 
+def apply_platens(scene, names) -> None:
+    """``--platen FILE``: the platen files of external-particle boundaries
+    (manual §7.4), in the order OVAL would ask for them, as the scene's
+    ``[plugin_params."boundary.external_particles"] files`` (over it)."""
+    if names:
+        table = scene.plugin_params.setdefault("boundary.external_particles", {})
+        table["files"] = [str(Path(name).resolve()) for name in names]
+
+
 @main.command("run")
 @click.argument("runfile", required=False)
 @click.argument("startfile", required=False)
@@ -175,9 +184,12 @@ def apply_params(scene, settings) -> None:
 @click.option("--checkpoint-every", "checkpoint", metavar="N|Ns|Nmin|Nh", default=None,
               help="Write the restart file C<name>.checkpoint every N deformation steps, or "
                    "every N seconds/minutes/hours of wall-clock time.")  # fmt: skip
+@click.option("--platen", "platen_files", multiple=True, metavar="FILE",
+              help="A platen file of external-particle boundaries (repeatable: one per "
+                   "nplatn file, in order; manual §7.4).")  # fmt: skip
 @user_errors
 def run_command(runfile, startfile, out_dir, with_plugins, param_values, overwrite, resume,
-                checkpoint) -> None:  # fmt: skip
+                checkpoint, platen_files) -> None:  # fmt: skip
     """Run RUNFILE with STARTFILE (OVAL's legacy pair), or a TOML scene.
 
     With no arguments, asks for the names like OVAL does. With --resume DIR,
@@ -188,14 +200,15 @@ def run_command(runfile, startfile, out_dir, with_plugins, param_values, overwri
 
     every = checkpoint_interval(checkpoint)
     if resume is not None:
-        if runfile or startfile or with_plugins or param_values:
+        if runfile or startfile or with_plugins or param_values or platen_files:
             raise click.UsageError("--resume continues a run as it was: give no RUNFILE, "
-                                   "STARTFILE, --with or --param")  # fmt: skip
+                                   "STARTFILE, --with, --param or --platen")  # fmt: skip
         scene, out_dir = resume_scene(resume)
     else:
         scene = load_scene(runfile, startfile)
         apply_with(scene, with_plugins)
         apply_params(scene, param_values)
+        apply_platens(scene, platen_files)
         guard_out_dir(scene, Path(out_dir), overwrite)
     summary = actions.run(scene, out=out_dir, checkpoint_every=every).summary
     if summary.get("stopped"):

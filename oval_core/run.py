@@ -126,6 +126,11 @@ class Run:
         # that names its shape only with that very plugin
         check_shape_matches(assembly, self.shape)
         self.dim = self.shape.dim
+        # a boundary made of extra particles (the platens of §7.4) adds them to the assembly
+        extend = getattr(self.boundary, "extend_scene", None)
+        if extend is not None:
+            self.scene = scene = extend(self)
+            assembly = scene.assembly
         self.boundary.check(self)
         self.control.check(self)
         if self.body is not None:

@@ -1,0 +1,364 @@
+"""boundary.external_particles (manual §7.4): the platen files are read
+exactly and every bad line is refused in one line naming the file, line and
+field; constrained platens follow F exactly; the servo holds the stress
+between the platens, which is each platen's force over its area; the
+energy balance closes; a periodic scene never imports the plugin."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from oval_core.api import Assembly, InputError, RunParameters
+from oval_core.scene import Scene, Segment
+from oval_core.testing import BoundarySpec, parametrize_with_checks
+from oval_plugins.boundary_external_particles import plugin
+from oval_plugins.boundary_external_particles.platens import read_platen_file
+
+KEY = "boundary.external_particles"
+
+
+@parametrize_with_checks([BoundarySpec(plugin)])
+def test_conformance(spec, check):
+    check(spec)
+
+
+# ------------------------------------------------------------------ the files
+GOOD = """1          ipvers
+1, 1 0 0 0 1   ixfix(1-3) ithfix(1-3)
+2          idirec
+3          nplt
+
+0.5 1.0 -0.5 0.0
+5.0D-01  2.0  -0.5  0.0   trailing words are ignored, as a list-directed read does
+0.25,3.5,-0.25
+"""
+
+
+def test_a_platen_file_is_read_exactly(tmp_path):
+    path = tmp_path / "P"
+    path.write_text(GOOD)
+    platen = read_platen_file(path, 2)
+    assert platen.ixfix.tolist() == [1, 1, 0] and platen.ithfix.tolist() == [0, 0, 1]
+    assert platen.idirec == 1
+    assert platen.radius.tolist() == [0.5, 0.5, 0.25]
+    assert platen.positions.tolist() == [[1.0, -0.5, 0.0], [2.0, -0.5, 0.0], [3.5, -0.25, 0.0]]
+    assert platen.lines.tolist() == [6, 7, 8]
+
+
+def _lines(**changes):
+    lines = GOOD.splitlines()
+    for number, text in changes.items():
+        lines[int(number[1:]) - 1] = text
+    return "\n".join(lines) + "\n"
+
+
+BAD = [
+    # (file text, dim, line, field, words in the message)
+    (_lines(l1="2"), 2, 1, "ipvers", "only version"),
+    (_lines(l1="one"), 2, 1, "ipvers", "integer"),
+    (_lines(l2="1 1 0 0 0"), 2, 2, "ithfix(3)", "expected 6 values"),
+    (_lines(l2="1 2 0 0 0 1"), 2, 2, "ixfix(2)", "0 (free) or 1"),
+    (_lines(l3="3"), 2, 3, "idirec", "1 to 2"),
+    (_lines(l3="0"), 3, 3, "idirec", "1 to 3"),
+    (_lines(l4="0"), 2, 4, "nplt", "at least 1"),
+    (_lines(l4="4"), 2, 8, "nplt", "has 3 particle lines"),
+    (_lines(l4="2"), 2, 8, "nplt", "more particle lines"),
+    (_lines(l6="-0.5 1.0 -0.5"), 2, 6, "rad", "positive"),
+    (_lines(l7="0.5 2.0"), 2, 7, "xp(2)", "expected 3 values"),
+    (_lines(l8="0.25 3.5 -0.25"), 3, 8, "xp(3)", "expected 4 values"),
+    (_lines(l8="0.25 3.5 x"), 2, 8, "xp(2)", "a number"),
+    ("1\n1 1 0 0 0 1\n", 2, 2, "idirec", "ends before idirec"),
+]
+
+
+@pytest.mark.parametrize("text, dim, line, field, words", BAD)
+def test_each_bad_platen_line_is_a_one_line_error(tmp_path, text, dim, line, field, words):
+    path = tmp_path / "Pbad"
+    path.write_text(text)
+    with pytest.raises(InputError) as info:
+        read_platen_file(path, dim)
+    error = info.value
+    assert (error.file, error.line, error.field) == (str(path), line, field)
+    assert words in str(error) and "\n" not in str(error)
+
+
+def test_a_missing_platen_file_is_named(tmp_path):
+    with pytest.raises(InputError, match="platen file not found"):
+        read_platen_file(tmp_path / "nothere", 2)
+
+
+# ------------------------------------------------------------------ scenes
+def platen_text(rows, idirec=2, ixfix=(1, 1, 0), ithfix=(0, 0, 1)) -> str:
+    head = f"1\n{' '.join(map(str, (*ixfix, *ithfix)))}\n{idirec}\n{len(rows)}\n"
+    return head + "".join(" ".join(repr(float(v)) for v in row) + "\n" for row in rows)
+
+
+def column(tmp_path, segments, *, gap=0.999, count=3, pcrit=(0.3, 0.3, 0.0), **platen):
+    """``count`` disks of radius 0.5 stacked at x1 = 2 in a cell 4 wide
+    (periodic in x1), one platen disk below and one above, overlapping each
+    neighbour by 1 − gap."""
+    ys = [0.5 + gap * k for k in range(count)]
+    pos = np.zeros((count, 3))
+    pos[:, 0], pos[:, 1] = 2.0, ys
+    xcell = np.diag([4.0, gap * count, 1.0])
+    assembly = Assembly(kshape=1, dim=2, xcell=xcell, shape_params=np.full((count, 1), 0.5),
+                        positions=pos, orientations=np.zeros((count, 0)),
+                        source="<column>")  # fmt: skip
+    bottom, top = tmp_path / "Pbottom", tmp_path / "Ptop"
+    bottom.write_text(platen_text([(0.5, 2.0, ys[0] - gap)], **platen))
+    top.write_text(platen_text([(0.5, 2.0, ys[-1] + gap)], **platen))
+    params = RunParameters(algori=1, kn=1.0, kratio=1.0, frict=0.5, sep=0.4, pcrit=pcrit,
+                           rho=1.0, dt=0.0, iupdtm=200, nplatn=2)  # fmt: skip
+    return Scene(name="column", params=params, segments=segments, assembly=assembly,
+                 plugins={"shape": "circle", "contact": "linear", "control": "servo",
+                          "writers": []},
+                 plugin_params={KEY: {"files": [str(bottom), str(top)]}})  # fmt: skip
+
+
+def test_constrained_platens_follow_f_exactly(tmp_path):
+    from oval_core.run import Run
+
+    rate = (2.0e-5, -3.0e-5, 0, 0, 0, 0)
+    sc = column(tmp_path, [Segment(icontr="000000", defrat=rate, igoal=70, finalv=300.0,
+                                   ipts=300)])  # fmt: skip
+    run = Run(sc)
+    assert run.n == 5 and run.boundary.name == "external_particles"
+    assert run.periodic.tolist() == [1, 0, 1]
+    start = run.pos[3:].copy()
+    # the cell spans the platens' centre planes: the bottom one at x2 = 0
+    assert start[0, 1] == 0.0 and run.H0[1, 1] == pytest.approx(4 * 0.999)
+    run.run()
+    assert run.F[1, 1] < 1.0 - 1e-3
+    expected = start @ run.F.T
+    assert np.allclose(run.pos[3:], expected, rtol=0, atol=1e-12)
+    assert np.all(run.vel[3:, :2] == 0.0)
+    # the energy balance closes as in the periodic column of four disks it
+    # stands for (whose residual, O(dt) from the x1 stretch, is the core's)
+    residual = run.last_record["energy_residual"]
+    assert residual < 1e-5
+    assert residual == pytest.approx(periodic_column_residual(rate), rel=1e-6)
+
+
+def periodic_column_residual(rate, gap=0.999, count=4):
+    from oval_core.run import Run
+
+    pos = np.zeros((count, 3))
+    pos[:, 0], pos[:, 1] = 2.0, [0.5 + gap * k for k in range(count)]
+    assembly = Assembly(kshape=1, dim=2, xcell=np.diag([4.0, gap * count, 1.0]),
+                        shape_params=np.full((count, 1), 0.5), positions=pos,
+                        orientations=np.zeros((count, 0)))  # fmt: skip
+    params = RunParameters(algori=1, kn=1.0, kratio=1.0, frict=0.5, sep=0.4,
+                           pcrit=(0.3, 0.3, 0.0), rho=1.0, iupdtm=200)  # fmt: skip
+    sc = Scene(name="periodic", params=params, assembly=assembly,
+               segments=[Segment(icontr="000000", defrat=rate, igoal=70, finalv=300.0, ipts=300)],
+               plugins={"shape": "circle", "writers": []})  # fmt: skip
+    run = Run(sc)
+    run.run()
+    return run.last_record["energy_residual"]
+
+
+def test_3d_platens_of_spheres_follow_f_exactly(tmp_path):
+    from oval_core.run import Run
+
+    count, gap = 3, 0.999
+    pos = np.zeros((count, 3))
+    pos[:, :2], pos[:, 2] = 2.0, [0.5 + gap * k for k in range(count)]
+    assembly = Assembly(kshape=4, dim=3, xcell=np.diag([4.0, 4.0, gap * count]),
+                        shape_params=np.full((count, 1), 0.5), positions=pos,
+                        orientations=np.zeros((count, 0)), source="<column>")  # fmt: skip
+    bottom, top = tmp_path / "Pbottom", tmp_path / "Ptop"
+    bottom.write_text(platen_text([(0.5, 2.0, 2.0, 0.5 - gap)], idirec=3, ixfix=(1, 1, 1),
+                                  ithfix=(1, 1, 1)))  # fmt: skip
+    top.write_text(platen_text([(0.5, 2.0, 2.0, 0.5 + gap * count)], idirec=3,
+                               ixfix=(1, 1, 1), ithfix=(1, 1, 1)))  # fmt: skip
+    params = RunParameters(algori=1, kn=1.0, kratio=1.0, frict=0.5, sep=0.4,
+                           pcrit=(0.3, 0.3, 0.0), rho=1.0, iupdtm=200, nplatn=2)  # fmt: skip
+    rate = (1.0e-5, 1.0e-5, -3.0e-5, 0, 0, 0)
+    sc = Scene(name="column3", params=params, assembly=assembly,
+               segments=[Segment(icontr="000000", defrat=rate, igoal=70, finalv=300.0, ipts=300)],
+               plugins={"shape": "sphere", "contact": "linear", "control": "servo", "writers": []},
+               plugin_params={KEY: {"files": [str(bottom), str(top)]}})  # fmt: skip
+    run = Run(sc)
+    assert run.periodic.tolist() == [1, 1, 0] and run.n == 5
+    start = run.pos[3:].copy()
+    run.run()
+    assert run.F[2, 2] < 1.0 - 1e-3
+    assert np.allclose(run.pos[3:], start @ run.F.T, rtol=0, atol=1e-12)
+    assert np.all(run.omega[3:] == 0.0)  # no spin without shear
+    columns = run.boundary.output_columns(run)
+    assert columns["platen1_stress"] < 0.0 and columns["platen2_stress"] < 0.0
+    assert run.last_record["energy_residual"] < 1e-5
+
+
+def test_a_free_direction_is_integrated(tmp_path):
+    """Platens free in x2 (ixfix(2) = 0) are pushed apart by the squeezed column."""
+    from oval_core.run import Run
+
+    sc = column(tmp_path, [Segment(igoal=70, finalv=200.0, ipts=200)], gap=0.99,
+                ixfix=(1, 0, 0), pcrit=(0.0, 0.0, 0.0))  # fmt: skip
+    run = Run(sc)
+    bottom, top = run.pos[3, 1], run.pos[4, 1]
+    run.run()
+    assert run.pos[3, 1] < bottom and run.pos[4, 1] > top
+    assert run.pos[3, 0] == 2.0 and run.pos[4, 0] == 2.0  # x1 held
+    # the column is symmetric: the two platens move apart alike
+    assert bottom - run.pos[3, 1] == pytest.approx(run.pos[4, 1] - top, rel=1e-9)
+    assert run.vel[3, 1] < 0.0 < run.vel[4, 1]
+
+
+def test_the_held_stress_is_each_platen_s_force_over_its_area(tmp_path):
+    from oval_core.run import Run
+
+    sc = column(
+        tmp_path,
+        [
+            Segment(
+                icontr="010000",
+                defrat=(0, -2.0e-8, 0, 0, 0, 0),
+                igoal=70,
+                finalv=20000.0,
+                ipts=20000,
+            ),
+            Segment(icontr="010000", igoal=70, finalv=40000.0, ipts=40000),
+        ],
+    )
+    run = Run(sc)
+    run.run()
+    held = run.stress[1, 1]
+    assert held < 0.0 and held == pytest.approx(run.target[1], rel=1e-4)
+    columns = run.boundary.output_columns(run)
+    assert columns["platen1_stress"] == pytest.approx(held, rel=1e-6)
+    assert columns["platen2_stress"] == pytest.approx(held, rel=1e-6)
+    area = run.cell_matrix()[0, 0]
+    assert columns["platen1_force"] == pytest.approx(held * area, rel=1e-6)
+    assert run.last_record["energy_residual"] < 1e-6
+
+
+def test_a_scene_of_ovals_is_refused(tmp_path):
+    from oval_core.run import Run
+
+    sc = column(tmp_path, [Segment(igoal=70, finalv=10.0)])
+    a = sc.assembly
+    sc.assembly = Assembly(kshape=2, dim=2, xcell=a.xcell, shape_params=np.tile([0.5, 0.8], (3, 1)),
+                           positions=a.positions, orientations=np.zeros((3, 1)), beta=30.0,
+                           source="Dovals")  # fmt: skip
+    sc.plugins["shape"] = "oval"
+    with pytest.raises(InputError, match="circles .2D. or spheres .3D.") as info:
+        Run(sc)
+    assert info.value.field == "kshape"
+
+
+def test_a_particle_outside_the_platens_is_refused(tmp_path):
+    from oval_core.run import Run
+
+    sc = column(tmp_path, [Segment(igoal=70, finalv=10.0)])
+    sc.assembly.positions[1, 1] = 9.0
+    with pytest.raises(InputError, match="particle 2 has x2 = 9, outside the platens"):
+        Run(sc)
+
+
+def test_missing_names_say_how_to_give_them(tmp_path, monkeypatch):
+    from oval_core.run import Run
+
+    sc = column(tmp_path, [Segment(igoal=70, finalv=10.0)])
+    sc.plugin_params = {}
+    sc.runfile = "RunPlaten"
+    monkeypatch.setattr(sys, "stdin", open(Path(__file__)))  # not a terminal
+    with pytest.raises(InputError) as info:
+        Run(sc)
+    message = str(info.value)
+    assert message.startswith("RunPlaten, field 'nplatn': nplatn = 2 asks for 2 platen")
+    assert "--platen FILE" in message and "files = [...]" in message
+
+
+def test_a_wrong_number_of_names_is_refused(tmp_path):
+    from oval_core.run import Run
+
+    sc = column(tmp_path, [Segment(igoal=70, finalv=10.0)])
+    sc.plugin_params[KEY]["files"] = sc.plugin_params[KEY]["files"][:1]
+    with pytest.raises(InputError, match="nplatn = 2 asks for 2 platen files, but 1 is given"):
+        Run(sc)
+
+
+def test_at_a_terminal_oval_asks_for_the_names(tmp_path, monkeypatch):
+    from oval_core.run import Run
+
+    sc = column(tmp_path, [Segment(igoal=70, finalv=10.0)])
+    files = sc.plugin_params.pop(KEY)["files"]
+    asked = []
+
+    class Terminal:
+        def isatty(self):
+            return True
+
+    monkeypatch.setattr(sys, "stdin", Terminal())
+
+    def answer(prompt):
+        asked.append(prompt)
+        return files[len(asked) - 1]
+
+    monkeypatch.setattr("builtins.input", answer)
+    run = Run(sc)
+    assert asked == ["Name of a platen file: "] * 2 and run.n == 5
+
+
+def test_oval_run_takes_the_platen_files_from_the_command_line(tmp_path, monkeypatch):
+    from oval_core.cli import main
+    from oval_core.formats.dfile import write_dfile
+    from oval_core.formats.runfile import write_runfile
+
+    sc = column(tmp_path, [Segment(icontr="000000", defrat=(0, -1e-5, 0, 0, 0, 0), igoal=70,
+                                   finalv=50.0, ipts=25)])  # fmt: skip
+    write_runfile(tmp_path / "RunColumn", sc.params, sc.segments)
+    write_dfile(tmp_path / "Dcolumn", sc.assembly)
+    bottom, top = sc.plugin_params[KEY]["files"]
+    monkeypatch.chdir(tmp_path)
+    runner = CliRunner()
+    result = runner.invoke(main, ["run", "RunColumn", "Dcolumn", "--out", "out"])
+    assert result.exit_code == 2
+    assert "--platen FILE" in result.output and len(result.output.strip().splitlines()) == 1
+    result = runner.invoke(
+        main,
+        [
+            "run",
+            "RunColumn",
+            "Dcolumn",
+            "--out",
+            "out",
+            "--platen",
+            Path(bottom).name,
+            "--platen",
+            Path(top).name,
+        ],
+    )
+    assert result.exit_code == 0, result.output
+    header = next(line for line in (tmp_path / "out" / "ARunColumn.txt").read_text().splitlines()
+                  if line.startswith("timer"))  # fmt: skip
+    assert "platen1_stress" in header and "platen2_pos" in header
+
+
+def test_a_periodic_scene_does_not_import_the_plugin():
+    code = (
+        "import sys, numpy as np\n"
+        "from oval_core.api import Assembly, RunParameters\n"
+        "from oval_core.scene import Scene, Segment\n"
+        "from oval_core.run import Run\n"
+        "pos = np.array([[1.0, 1.0, 0.0], [2.0, 1.2, 0.0]])\n"
+        "a = Assembly(kshape=1, dim=2, xcell=np.diag([4.0, 4.0, 1.0]),\n"
+        "             shape_params=np.full((2, 1), 0.5), positions=pos,\n"
+        "             orientations=np.zeros((2, 0)))\n"
+        "p = RunParameters(algori=1, kn=1.0, kratio=1.0, frict=0.5, sep=0.4, rho=1.0)\n"
+        "s = Scene(name='p', params=p, segments=[Segment(igoal=70, finalv=5.0)], assembly=a,\n"
+        "          plugins={'shape': 'circle', 'writers': []})\n"
+        "Run(s).run()\n"
+        "print(sorted(m for m in sys.modules if 'external_particles' in m))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout  # fmt: skip
+    assert out.strip().splitlines()[-1] == "[]"
