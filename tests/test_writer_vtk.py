@@ -16,7 +16,9 @@ meshio = pytest.importorskip("meshio", reason="writer.vtk needs the extra oval[v
 from oval_plugins.writer_vtk import (  # noqa: E402
     KIND_CELL,
     KIND_CONTACT,
+    KIND_OUTLINE,
     KIND_PARTICLE,
+    outline_points,
     read_pvd,
     read_vtk,
 )
@@ -97,6 +99,83 @@ def test_a_vtu_holds_the_particles_contacts_images_and_cell_of_its_output(tmp_pa
         box = points[data["cells"]["quad"][0]]
         H = state["H"]
         assert np.allclose(box[2, :2], (H[:, 0] + H[:, 1])[:2])  # the far corner
+
+
+def _polygons(data):
+    """Each particle's outline polygon (k, 2), by particle index."""
+    points = data["points"]
+    out = {}
+    for row in data["cells"]["polygon"]:
+        (owner,) = set(data["particle"][row].tolist())
+        out[owner] = points[row, :2]
+    return out
+
+
+def _area(poly):
+    x, y = poly[:, 0], poly[:, 1]
+    return 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
+
+
+def test_a_2d_vtu_outlines_every_circle_on_its_surface(tmp_path):
+    run, states = run_scene(tmp_path)
+    series = read_pvd(tmp_path / "Vt.pvd")
+    data = read_vtk(series["files"][-1])
+    state = states[-1]
+    assert (data["cell_kind"] == KIND_OUTLINE).sum() == run.n
+    polygons = _polygons(data)
+    assert sorted(polygons) == list(range(run.n))
+    for p, poly in polygons.items():
+        distance = np.hypot(*(poly - state["pos"][p, :2]).T)
+        assert len(poly) == 48 and np.allclose(distance, state["radius"][p], rtol=1e-12)
+        assert _area(poly) > 0  # counter-clockwise
+    first = run.n + int(np.any(state["table"]["shift"] != 0, axis=1).sum()) + 4
+    assert np.all(data["radius"][first:] == 0.0)  # outline points draw no glyph
+
+
+def test_oval_outlines_are_the_four_arcs_at_each_pose(tmp_path):
+    """OVAL's ovals: each polygon has the oval's area, its half-width and
+    half-height along the body axes turned by θ, centred on the particle."""
+    from conftest import fixed, reference_startfile, scene
+
+    from oval_core.formats.dfile import read_dfile
+    from oval_plugins.shape_oval import area_and_polar_moment
+
+    assembly = read_dfile(reference_startfile("Dovals_1002_2d"))
+    run = Run(scene(assembly, segments=[fixed(2)], writers=["vtk"]), out_dir=tmp_path)
+    run.run()
+    data = read_vtk(read_pvd(tmp_path / "test.pvd")["files"][-1])
+    polygons = _polygons(data)
+    assert len(polygons) == run.n == 1002
+    a, ratio = assembly.shape_params[:, 0], assembly.shape_params[:, 1]
+    area, _ = area_and_polar_moment(a, ratio, assembly.beta)
+    for p, poly in polygons.items():
+        # 12 points an arc: the inscribed polygon lacks well under 0.5 % of the area
+        assert 0.995 * area[p] < _area(poly) < area[p]
+        theta = float(run.orient[p, 0])
+        c, s = np.cos(theta), np.sin(theta)
+        d = poly - run.pos[p, :2]
+        body = np.column_stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1]])
+        assert np.isclose(np.abs(body[:, 0]).max(), a[p], rtol=1e-12)  # the arcs' tips
+        assert np.isclose(np.abs(body[:, 1]).max(), ratio[p] * a[p], rtol=1e-12)
+
+
+def test_outline_points_of_each_kind():
+    circle = outline_points(("circle", 2.0))
+    assert np.allclose(np.hypot(*circle.T), 2.0)
+    ellipse = outline_points(("ellipse", 2.0, 1.0))
+    assert np.allclose((ellipse[:, 0] / 2.0) ** 2 + ellipse[:, 1] ** 2, 1.0)
+    square = outline_points(("polygon", [(1, -1), (1, 1), (-1, 1), (-1, -1)]))
+    assert np.array_equal(square, [[1, -1], [1, 1], [-1, 1], [-1, -1]])
+    with pytest.raises(PluginError, match="unknown kind 'blob'"):
+        outline_points(("blob", 1.0))
+
+
+def test_outlines_false_leaves_the_block_out(tmp_path):
+    run, _ = run_scene(tmp_path, outlines=False)
+    data = read_vtk(read_pvd(tmp_path / "Vt.pvd")["files"][-1])
+    assert "polygon" not in data["cells"] and not (data["cell_kind"] == KIND_OUTLINE).any()
+    with pytest.raises(PluginError, match=r'writer.vtk"\] outlines: expected true or false'):
+        run_scene(tmp_path / "bad", outlines="yes")
 
 
 def test_every_k_th_record_only(tmp_path):
@@ -204,6 +283,8 @@ def test_paraview_opens_the_series_and_draws_it(tmp_path):
     table = states[-1]["table"]
     images = int(np.any(table["shift"] != 0, axis=1).sum())
     m = len(table["i"])
-    assert line.split()[1:] == [str(len(states)), str(run.n + images + 4), str(run.n + m + 1)]
+    outline_points_ = 48 * run.n  # the tiny scene's circles: 48 outline points each
+    assert line.split()[1:] == [str(len(states)), str(run.n + images + 4 + outline_points_),
+                                str(run.n + m + 1 + run.n)]  # fmt: skip
     data = png.read_bytes()
     assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 5_000

@@ -3,8 +3,10 @@
 from oval_plugins.writer_vtk.vtk import (
     KIND_CELL,
     KIND_CONTACT,
+    KIND_OUTLINE,
     KIND_PARTICLE,
     VTKWriter,
+    outline_points,
     read_pvd,
     read_vtk,
     state_mesh,
@@ -15,8 +17,10 @@ plugin = VTKWriter()
 __all__ = [
     "KIND_CELL",
     "KIND_CONTACT",
+    "KIND_OUTLINE",
     "KIND_PARTICLE",
     "VTKWriter",
+    "outline_points",
     "plugin",
     "read_pvd",
     "read_vtk",

@@ -21,6 +21,13 @@ array ``kind``:
   ``normal``, ``i``, ``j``.
 * :data:`KIND_CELL` — the periodic cell H = F·xcell as one ``quad`` (2D)
   or ``hexahedron`` (3D); show it as a wireframe.
+* :data:`KIND_OUTLINE` (2D) — one ``polygon`` cell per particle: its true
+  outline at its pose, as the shape plugin gives it (``outline``: circles
+  and ellipses sampled at 48 points, an oval's four arcs at 12 points
+  each, a flat-sided shape's corners), so ParaView draws what the
+  kernel touches, not a glyph. A shape without ``outline`` is drawn as
+  its mean-radius circle. The outline points have ``radius`` 0 and
+  ``particle`` = the particle they outline.
 
 Cell arrays a block does not have are 0 there. ``<name>.pvd`` lists the
 ``.vtu`` files with their simulated times (``timer``), so ParaView opens
@@ -28,11 +35,13 @@ the run as one time series; the file name carries the record number
 ``iout``.
 
 Scene settings (``[plugin_params."writer.vtk"]``): ``every`` (default 1):
-write every K-th output record only.
+write every K-th output record only; ``outlines`` (default true): the
+outline block of a 2D run (false leaves it out: 48 points a particle).
 """
 
 from __future__ import annotations
 
+import math
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -40,7 +49,10 @@ import numpy as np
 
 from oval_core.api import PluginError, WriterPlugin, contact_table, hookimpl
 
-KIND_PARTICLE, KIND_CONTACT, KIND_CELL = 0, 1, 2
+KIND_PARTICLE, KIND_CONTACT, KIND_CELL, KIND_OUTLINE = 0, 1, 2, 3
+#: points of a sampled circle or ellipse; an arc of a chain of K arcs gets
+#: this many over K
+OUTLINE_SAMPLES = 48
 
 
 def _meshio():
@@ -70,6 +82,62 @@ def body_axes(orient: np.ndarray, dim: int) -> list[np.ndarray]:
     ]
 
 
+def _arc_samples(p, q, radius, count):
+    """``count`` points from p (included) towards q (excluded) on the
+    counter-clockwise arc of ``radius`` from p to q (the minor arc)."""
+    dx, dy = q[0] - p[0], q[1] - p[1]
+    chord = math.hypot(dx, dy)
+    rise = math.sqrt(max(radius * radius - 0.25 * chord * chord, 0.0))
+    # the centre is on the left of p → q (counter-clockwise travel)
+    cx = 0.5 * (p[0] + q[0]) - dy / chord * rise
+    cy = 0.5 * (p[1] + q[1]) + dx / chord * rise
+    start = math.atan2(p[1] - cy, p[0] - cx)
+    sweep = (math.atan2(q[1] - cy, q[0] - cx) - start) % (2.0 * math.pi)
+    angles = start + sweep * np.arange(count) / count
+    return np.column_stack([cx + radius * np.cos(angles), cy + radius * np.sin(angles)])
+
+
+def outline_points(outline: tuple) -> np.ndarray:
+    """(k, 2) body-frame points, counter-clockwise, of a shape's ``outline``
+    (``("circle", r)``, ``("ellipse", rx, ry)``, ``("arcs", points, radii)``
+    or ``("polygon", points)``, as :meth:`ShapePlugin.outline` gives it)."""
+    kind, *sizes = outline
+    if kind in ("circle", "ellipse"):
+        rx = float(sizes[0])
+        ry = float(sizes[1]) if kind == "ellipse" else rx
+        t = 2.0 * math.pi * np.arange(OUTLINE_SAMPLES) / OUTLINE_SAMPLES
+        return np.column_stack([rx * np.cos(t), ry * np.sin(t)])
+    if kind == "arcs":
+        corners, radii = sizes
+        count = max(2, math.ceil(OUTLINE_SAMPLES / len(radii)))
+        return np.vstack([_arc_samples(corners[k], corners[(k + 1) % len(corners)], float(r),
+                                       count) for k, r in enumerate(radii)])  # fmt: skip
+    if kind == "polygon":
+        return np.asarray(sizes[0], dtype=np.float64).reshape(-1, 2)
+    raise PluginError(f"writer.vtk: a shape gave an outline of unknown kind {kind!r}")
+
+
+def particle_outlines(run) -> list[tuple[int, np.ndarray]]:
+    """Each 2D particle's outline at its pose: (particle, (k, 3) world points)."""
+    shape = run.shape
+    columns = shape.fb_columns(run.shape_data)
+    beta = float(run.scene.assembly.beta or 0.0)
+    draw = getattr(shape, "outline", None)
+    out = []
+    for p in range(run.n):
+        if draw is None:
+            body = outline_points(("circle", float(run.radius[p])))
+        else:
+            body = outline_points(draw(columns[p], beta, 1.0))
+        theta = float(run.orient[p, 0])
+        c, s = math.cos(theta), math.sin(theta)
+        world = np.zeros((len(body), 3))
+        world[:, 0] = run.pos[p, 0] + c * body[:, 0] - s * body[:, 1]
+        world[:, 1] = run.pos[p, 1] + s * body[:, 0] + c * body[:, 1]
+        out.append((p, world))
+    return out
+
+
 def _cell_box(H: np.ndarray, dim: int) -> tuple[np.ndarray, str, np.ndarray]:
     """Corner points, meshio cell type and connectivity of the cell H (columns = edges)."""
     if dim == 2:
@@ -83,8 +151,9 @@ def _cell_box(H: np.ndarray, dim: int) -> tuple[np.ndarray, str, np.ndarray]:
     return points, "hexahedron", np.arange(8)[None, :]
 
 
-def state_mesh(run):
-    """The meshio Mesh of the run's present state (see the module docstring)."""
+def state_mesh(run, outlines: bool = True):
+    """The meshio Mesh of the run's present state (see the module docstring);
+    ``outlines``: the outline block of a 2D run."""
     meshio = _meshio()
     n, dim = run.n, run.dim
     table = contact_table(run)
@@ -97,7 +166,9 @@ def state_mesh(run):
     ends[across] = n + np.arange(len(across))
     box_points, box_type, box_cells = _cell_box(run.cell_matrix(), dim)
     first_corner = n + len(across)
-    points = np.vstack([run.pos, image_points, box_points])
+    shapes = particle_outlines(run) if outlines and dim == 2 else []
+    first_outline = first_corner + len(box_points)
+    points = np.vstack([run.pos, image_points, box_points, *(w for _, w in shapes)])
     if dim == 2:
         points[:, 2] = 0.0
     total = len(points)
@@ -112,6 +183,14 @@ def state_mesh(run):
     particle = np.full(total, -1, dtype=np.int64)
     particle[:n] = np.arange(n)
     particle[n:first_corner] = j[across]
+    # the outlines' points, grouped into one polygon block per point count
+    by_count: dict[int, list] = {}
+    start = first_outline
+    for p, world in shapes:
+        k = len(world)
+        particle[start : start + k] = p
+        by_count.setdefault(k, []).append(np.arange(start, start + k))
+        start += k
     point_data = {
         "radius": per_point(run.radius),
         "orientation": per_point(run.orient[:, :1] if dim == 2 else run.orient[:, :4]),
@@ -131,6 +210,9 @@ def state_mesh(run):
         kinds.append(np.full(m, KIND_CONTACT))
     blocks.append((box_type, box_cells + first_corner))
     kinds.append(np.full(1, KIND_CELL))
+    for rows in by_count.values():
+        blocks.append(("polygon", np.array(rows)))
+        kinds.append(np.full(len(rows), KIND_OUTLINE))
 
     def per_cell(values, width=None):
         shape = () if width is None else (width,)
@@ -208,9 +290,14 @@ class VTKWriter(WriterPlugin):
         if not isinstance(every, int) or isinstance(every, bool) or every < 1:
             raise PluginError(f'[plugin_params."writer.vtk"] every: expected an integer >= 1, '
                               f"got {every!r}")  # fmt: skip
+        outlines = settings.get("outlines", True)
+        if not isinstance(outlines, bool):
+            raise PluginError(f'[plugin_params."writer.vtk"] outlines: expected true or false, '
+                              f"got {outlines!r}")  # fmt: skip
         folder = Path(run.out_dir) / f"{run.scene.name}_vtk"
         folder.mkdir(parents=True, exist_ok=True)
-        self._runs[id(run)] = {"folder": folder, "every": every, "entries": []}
+        self._runs[id(run)] = {"folder": folder, "every": every, "outlines": outlines,
+                               "entries": []}  # fmt: skip
 
     @hookimpl
     def oval_output(self, run, record: dict) -> None:
@@ -222,7 +309,7 @@ class VTKWriter(WriterPlugin):
             return
         name = run.scene.name
         file = state["folder"] / f"{name}_{iout:06d}.vtu"
-        _meshio().write(file, state_mesh(run), file_format="vtu")
+        _meshio().write(file, state_mesh(run, state["outlines"]), file_format="vtu")
         state["entries"].append((float(record["timer"]), f"{state['folder'].name}/{file.name}"))
         write_pvd(Path(run.out_dir) / f"{name}.pvd", state["entries"])
 
