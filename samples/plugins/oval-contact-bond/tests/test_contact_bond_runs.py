@@ -2,7 +2,8 @@
 of the law, breakage at the strength, the broken bond's energy booked as
 dissipation; an unbonded pair never pulls), a packed sample stretched (a
 bonded one carries tension, an unbonded one cannot), and the command line's
-``--with contact.bond --param contact.bond.KEY=VALUE``.
+``--with contact.bond --param contact.bond.KEY=VALUE``, and a restart from a
+C-file taken while a pair is bonded across a gap.
 
 oval finds the plugin by its entry point once the distribution is installed;
 from a plain checkout these tests point ``$OVAL_PLUGINS_PATH`` at a manifest
@@ -176,3 +177,67 @@ def test_the_command_line_selects_it_and_refuses_a_misspelt_parameter(packed, tm
     bad = subprocess.run([*command, "--overwrite", "--param", f"{KEY}.bonding=5"],
                          capture_output=True, text=True, env=env)  # fmt: skip
     assert bad.returncode == 2 and "bonding" in bad.stderr
+
+
+# ------------------------------------------------------------ restart files
+
+
+class Recorder:
+    """Every output record's time, contact count and the pair's gap."""
+
+    def __init__(self) -> None:
+        self.records = []
+
+    @oval.hookimpl
+    def oval_output(self, run, record):
+        gap = float(np.linalg.norm(run.pos[1] - run.pos[0])) - 1.0
+        self.records.append({"timer": float(record["timer"]), "ntacts": int(record["ntacts"]),
+                             "gap": gap})  # fmt: skip
+
+
+def run_recording(scene, out):
+    run = oval.Run(scene, out_dir=out)
+    recorder = Recorder()
+    run.registry.manager.register(recorder, name="test.recorder")
+    run.run()
+    return run, recorder.records
+
+
+def test_a_c_file_carries_the_bond_across_the_gap_and_the_restart_continues_to_the_bit(
+    found, tmp_path
+):
+    """Stopped while the pair is bonded across a gap (not touching, gap 1e-3,
+    the strength is reached at 4e-3), the C-file keeps the bond: the restart
+    from it pulls, breaks the bond at the same gap and ends in the very state
+    of the run that never stopped."""
+    segments = [Segment(icontr="000000", defrat=(2e-4, 0.0, 0.0, 0.0, 0.0, 0.0), igoal=70,
+                        finalv=5.0, ipts=1, krotat=3, restart_file=True),
+                Segment(icontr="000000", defrat=(2e-4, 0.0, 0.0, 0.0, 0.0, 0.0), igoal=70,
+                        finalv=40.0, ipts=1, krotat=3)]  # fmt: skip
+    scene = Scene.new(two_disks(), segments, name="Pull", kn=KN, frict=0.5, rho=1.0, dt=0.02,
+                      pcrit=(0.0, 0.0, 0.0), iupdtm=7)  # fmt: skip
+    scene.use(KEY, strength=STRENGTH, reach=REACH, bonding=1)
+    scene.plugins["writers"] = []
+    whole, whole_records = run_recording(scene, tmp_path / "whole")
+    dumped = tmp_path / "whole" / "C001-Pull"
+    assert dumped.is_file()
+
+    # the second segment alone, from the C-file (OVAL's istart = 3)
+    oval.write_runfile(tmp_path / "Rest", scene.params, scene.path[1:])
+    params, rest_segments = oval.read_runfile(tmp_path / "Rest")
+    params.istart = 3
+    oval.write_runfile(tmp_path / "Rest", params, rest_segments)
+    again = oval.scene_from_legacy(tmp_path / "Rest", dumped)
+    again.plugins.update(contact="bond", writers=[])
+    again.plugin_params[KEY] = dict(scene.plugin_params[KEY])
+    rest, rest_records = run_recording(again, tmp_path / "rest")
+    # at the restart the pair is apart yet bonded: one contact, in tension
+    assert rest_records[0]["ntacts"] == 1 and rest_records[0]["gap"] > 9e-4
+    for name in ("pos", "F", "stress", "hist", "cflag", "acc"):
+        assert np.array_equal(getattr(whole, name), getattr(rest, name)), name
+    assert whole_records[-1]["ntacts"] == rest_records[-1]["ntacts"] == 0  # broken in both
+
+    def broke(records):
+        return next(r["timer"] for r in records if r["ntacts"] == 0)
+
+    assert broke(whole_records) == broke(rest_records) > 5.0
