@@ -115,8 +115,8 @@ def apply_params(scene, settings) -> None:
     or a value outside what it allows, is refused naming the closest
     spelling; a plugin that declares none checks its own parameters."""
     import difflib
-    import math
 
+    from oval_core.contracts import declared_value_fits
     from oval_core.registry import Registry
 
     registry = Registry()
@@ -150,10 +150,9 @@ def apply_params(scene, settings) -> None:
                 hint = f"did you mean {close[0]}? " if close else ""
                 raise InputError(f"{plugin} has no parameter {key!r}; {hint}it takes "
                                  f"{', '.join(declared)}", field=where)  # fmt: skip
-            check, allowed = declared[key]
-            number = isinstance(value, int | float) and not isinstance(value, bool)
-            if not number or not math.isfinite(value) or not check(value):
-                raise InputError(f"expected {allowed}, got {raw.strip()!r}", field=where)
+            if not declared_value_fits(declared[key], value):
+                raise InputError(f"expected {declared[key][1]}, got {raw.strip()!r}",
+                                 field=where)  # fmt: skip
         scene.plugin_params.setdefault(plugin, {})[key] = value
 
 

@@ -110,6 +110,7 @@ cparams, dt, dim)``
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
@@ -359,6 +360,23 @@ def contact_reach(plugin, mparams) -> float:
         raise PluginError(f"{key}: bond_column = {bond!r} is not one of its "
                           f"history_size = {plugin.history_size} history columns")  # fmt: skip
     return reach
+
+
+def declared_value_fits(declared: tuple, value) -> bool:
+    """Whether ``value`` fits a plugin's ``declared_parameters`` entry:
+    ``(check, allowed)`` takes a finite number (not a bool) that ``check``
+    accepts; ``(check, allowed, kinds)`` a value of the Python type(s)
+    ``kinds`` (e.g. ``str``, ``list``, ``bool``) that ``check`` accepts."""
+    check, _allowed, *kinds = declared
+    if kinds:
+        accepted = kinds[0] if isinstance(kinds[0], tuple) else (kinds[0],)
+        if isinstance(value, bool) and bool not in accepted:
+            return False
+        fits = isinstance(value, accepted)
+    else:
+        fits = (isinstance(value, int | float) and not isinstance(value, bool)
+                and math.isfinite(value))  # fmt: skip
+    return bool(fits and check(value))
 
 
 class BoundaryPlugin:

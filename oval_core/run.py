@@ -19,7 +19,7 @@ import numpy as np
 
 from oval_core import hookspecs  # noqa: F401  (documents where the hooks live)
 from oval_core.compose import KernelPlan, compose
-from oval_core.contracts import contact_reach
+from oval_core.contracts import contact_reach, declared_value_fits
 from oval_core.errors import InputError, PluginError, SimulationError
 from oval_core.kernels import neighbours
 from oval_core.kernels.rotation import damping_coefficients
@@ -330,10 +330,9 @@ class Run:
                     hint = f"did you mean {close[0]}? " if close else ""
                     raise InputError(f"{key} has no parameter {name!r}; {hint}it takes "
                                      f"{', '.join(declared)}", file=file, field=field)  # fmt: skip
-                check, allowed = declared[name]
-                number = isinstance(value, (int, float)) and not isinstance(value, bool)
-                if not number or not math.isfinite(value) or not check(value):
-                    raise InputError(f"expected {allowed}, got {value!r}", file=file, field=field)
+                if not declared_value_fits(declared[name], value):
+                    raise InputError(f"expected {declared[name][1]}, got {value!r}", file=file,
+                                     field=field)  # fmt: skip
 
     def _warn_inactive(self) -> None:
         """Say so when the scene sets what oval reads but does not act on

@@ -24,7 +24,7 @@ def spy(monkeypatch, tmp_path):
 
     scenes = []
 
-    def run(scene, out=None, progress=True, extra_plugins=(), checkpoint_every=None):
+    def run(scene, out=None, progress=True, **options):
         scenes.append(scene)
         return Result(name=scene.name, out=tmp_path, records={}, summary={"stopped": None})
 
@@ -113,3 +113,34 @@ def test_the_python_api_takes_parameters_with_use():
     scene.use("control.servo", gain=0.5).use("writer.hdf5", snapshot_every=5)
     assert scene.plugin_params == {"control.servo": {"gain": 0.5},
                                    "writer.hdf5": {"snapshot_every": 5}}  # fmt: skip
+
+
+NAMES = (lambda v: bool(v) and all(isinstance(x, str) and x for x in v),
+         "a non-empty list of names", list)  # fmt: skip
+
+
+def test_a_declared_typed_parameter_takes_values_of_its_type_only():
+    from oval_core.contracts import declared_value_fits
+
+    number = (lambda v: v > 0, "a positive number")
+    assert declared_value_fits(number, 2.5) and declared_value_fits(number, 3)
+    for bad in (True, "2", [2], float("nan"), -1.0):
+        assert not declared_value_fits(number, bad), bad
+    assert declared_value_fits(NAMES, ["a", "b"])
+    for bad in ([], ["a", 1], "a", 3.0, True):
+        assert not declared_value_fits(NAMES, bad), bad
+    flag = (lambda v: True, "true or false", bool)
+    assert declared_value_fits(flag, False) and not declared_value_fits(flag, 0)
+
+
+def test_a_list_parameter_from_the_command_line_and_its_refusal(spy, tmp_path, monkeypatch):
+    from oval_plugins.control_servo import plugin as servo
+
+    monkeypatch.setitem(servo.declared_parameters, "labels", NAMES)
+    result = invoke(tmp_path, "--param", 'control.servo.labels=["top", "bottom"]')
+    assert result.exit_code == 0, result.output
+    assert spy[0].plugin_params["control.servo"] == {"labels": ["top", "bottom"]}
+    result = invoke(tmp_path, "--param", "control.servo.labels=3")
+    assert result.exit_code == 2
+    assert "expected a non-empty list of names, got '3'" in result.output
+    assert len(result.output.strip().splitlines()) == 1
