@@ -129,6 +129,12 @@ def snapshot(run, *, graph: bool = True) -> dict:
     if walls is not None and walls.plane.shape[0] and hasattr(run.boundary, "wall_snapshot"):
         # rigid walls (docs/boundaries.md); a periodic run's snapshot has no such group
         snap["walls"] = run.boundary.wall_snapshot(run)
+    marked = getattr(run.boundary, "boundary_particles", None)
+    if marked is not None:
+        # boundary particles (external-particle platens): which, and which directions
+        # keep periodic images; a periodic run's snapshot has no such group
+        snap["boundary"] = {"particle": np.asarray(marked(run), dtype=bool),
+                            "periodic": np.asarray(run.periodic, dtype=np.int64)}  # fmt: skip
     if run.dim == 2 and graph:
         g = particle_graph(run, cell=H)
         arrays = g.to_arrays()

@@ -164,6 +164,10 @@ class State:
     graph: object  # oval_core.analysis.Graph
     raw: dict = field(repr=False, default_factory=dict)
     walls: Walls | None = None  # rigid walls (boundary.rigid_flat), None when periodic
+    #: (n,) bool, the boundary particles (external-particle platens); None without
+    boundary: np.ndarray | None = None
+    #: the directions (0 x1, 1 x2) boundary particles close: no periodic images there
+    closed: tuple = ()
 
     @property
     def n(self) -> int:
@@ -271,7 +275,11 @@ def load_state(path: str | Path) -> State:
         graph=graph,
         raw=data,
         walls=load_walls(data.get("walls"), H),
-    )
+        boundary=np.asarray(data["boundary"]["particle"], dtype=bool) if "boundary" in data
+        else None,
+        closed=tuple(int(d) for d in np.flatnonzero(np.asarray(data["boundary"]["periodic"])[:2]
+                                                    == 0)) if "boundary" in data else (),
+    )  # fmt: skip
 
 
 def check_same_assembly(states: list[State]) -> None:

@@ -162,11 +162,21 @@ class Canvas:
         # rigid walls (state.walls): no images and no tiles across them
         walls = getattr(state, "walls", None)
         self.walled = {int(name[1]) - 1 for name in walls.names} if walls is not None else set()
+        # directions bounded by boundary particles (external-particle platens):
+        # no images, no wrapping, and the region takes in the platens' outer halves
+        self.closed = set(getattr(state, "closed", ()))
+        self.walled |= self.closed
         n1, n2 = (1 if 0 in self.walled else n1), (1 if 1 in self.walled else n2)
         self.ncopy = (n1, n2) if self.periodic else (1, 1)
         # the drawn region, in fractional coordinates of the cell
         if self.periodic:
             frac = np.array([[0, 0], [n1, 0], [n1, n2], [0, n2]], dtype=float)
+            for d in self.closed:
+                if state.n:
+                    reach = np.asarray(state.bound_radius) * np.linalg.norm(self.Hinv[d])
+                    f = np.asarray(state.pos, dtype=float) @ self.Hinv[d]
+                    low, high = min(0.0, float(np.min(f - reach))), float(np.max(f + reach))
+                    frac[:, d] = np.where(frac[:, d] > 0.0, max(frac[:, d].max(), high), low)
             margin = 0.0
         else:
             x1a, x1b, x2a, x2b = layout.window
@@ -254,7 +264,10 @@ class Canvas:
         """(k, 2) offsets that bring each point into the periodic cell [0, 1)²."""
         points = np.asarray(points, dtype=float).reshape(-1, 2)
         frac = points @ self.Hinv.T
-        return -np.floor(frac) @ self.H.T
+        shift = -np.floor(frac)
+        for d in getattr(self, "closed", ()):
+            shift[:, d] = 0.0
+        return shift @ self.H.T
 
     def frac(self, points) -> np.ndarray:
         return np.asarray(points, dtype=float).reshape(-1, 2) @ self.Hinv.T

@@ -32,8 +32,9 @@ class ContactForces(PlotType):
         state = ctx.ref
         c = state.contacts
         rows = np.asarray(state.graph.rows)
-        if state.walls is not None:
-            # walls cut the torus: no framework wraps the cell, so every contact is drawn
+        if state.walls is not None or getattr(state, "closed", ()):
+            # walls or platens cut the torus: no framework wraps the cell, so every
+            # contact is drawn
             rows = np.arange(c.m)
         scale = state.mean_stress * state.d50  # eq. (18)
         if ctx.opts.inorm == 1:

@@ -1,7 +1,8 @@
 """ktype 1, ``*_part_posn``: the particles drawn to scale (manual §20.1, Fig. 16a).
 
 With rigid walls (beyond OVAL) the walls are drawn as thick dark lines and
-the particles touching them are filled blue."""
+the particles touching them are filled blue; the boundary particles of
+external-particle platens are filled blue too."""
 
 from __future__ import annotations
 
@@ -29,6 +30,9 @@ class ParticlePositions(PlotType):
         if state.walls is not None:
             fill = np.full(state.n, fill, dtype=object)
             fill[state.walls.touching] = BOUNDARY_FILL
+        if getattr(state, "boundary", None) is not None:  # external-particle platens
+            fill = np.full(state.n, fill, dtype=object) if isinstance(fill, str) else fill
+            fill[state.boundary] = BOUNDARY_FILL
         ctx.canvas.particles(group, state, index, fill=fill, stroke="black", width=0.5)
         ctx.draw_walls()
         ctx.particle_labels(index)

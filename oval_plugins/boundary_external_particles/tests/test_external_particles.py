@@ -6,6 +6,7 @@ energy balance closes; a periodic scene never imports the plugin."""
 
 from __future__ import annotations
 
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -362,3 +363,28 @@ def test_a_periodic_scene_does_not_import_the_plugin():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout  # fmt: skip
     assert out.strip().splitlines()[-1] == "[]"
+
+
+def test_g_files_and_part_posn_mark_the_platen_particles(tmp_path, monkeypatch):
+    from oval_core.cli import main
+    from oval_core.plotting.data import load_state
+    from oval_core.run import Run
+    from oval_plugins.plot_types.part_posn import BOUNDARY_FILL
+
+    sc = column(tmp_path, [Segment(icontr="000000", defrat=(0, -1e-5, 0, 0, 0, 0), igoal=70,
+                                   finalv=20.0, ipts=10, iplot=1)])  # fmt: skip
+    sc.plugins["writers"] = ["gfile"]
+    Run(sc, out_dir=tmp_path).run()
+    gfile = next(tmp_path.glob("G*column*"))
+    state = load_state(gfile)
+    assert state.boundary.tolist() == [False, False, False, True, True]
+    assert state.closed == (1,)
+    monkeypatch.chdir(tmp_path)
+    result = CliRunner().invoke(main, ["plot", "--type", "part_posn", str(gfile), "-o", "pp"])
+    assert result.exit_code == 0, result.output
+    svg = (tmp_path / "pp_part_posn.svg").read_text()
+    assert svg.count(BOUNDARY_FILL) == 2
+    # periodic images along x1 only, none across the platens' direction x2
+    shifts = re.findall(r'translate\(([-0-9.e]+),([-0-9.e]+)\)"[^>]*class="image"', svg)
+    shifts += re.findall(r'class="image"[^>]*translate\(([-0-9.e]+),([-0-9.e]+)\)', svg)
+    assert shifts and all(float(dy) == 0.0 for _, dy in shifts)
