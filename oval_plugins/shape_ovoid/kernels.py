@@ -88,14 +88,14 @@ CAP_DOWN = -1
 TORUS = 0
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def axis_of(orient, i):
     """The body's axis a = R(q) e_z from its unit quaternion (w, x, y, z)."""
     w, x, y, z = orient[i, 0], orient[i, 1], orient[i, 2], orient[i, 3]
     return 2.0 * (x * z + w * y), 2.0 * (y * z - w * x), 1.0 - 2.0 * (x * x + y * y)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _piece(c, cos_beta):
     if c >= cos_beta:
         return CAP_UP
@@ -104,7 +104,7 @@ def _piece(c, cos_beta):
     return TORUS
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _support(c, y_cap, r_cap, x_torus, r_torus, cos_beta):
     """h(c), the support value of the ovoid along a normal with n·a = c."""
     ac = abs(c)
@@ -113,7 +113,7 @@ def _support(c, y_cap, r_cap, x_torus, r_torus, cos_beta):
     return x_torus * math.sqrt(max(0.0, 1.0 - c * c)) + r_torus
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _overlap(nx, ny, nz, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si, sj):
     """g(n) = h_i(n·a_i) + h_j(−n·a_j) − n·b; ``si``/``sj`` are the shape tuples."""
     ci = nx * aix + ny * aiy + nz * aiz
@@ -123,7 +123,7 @@ def _overlap(nx, ny, nz, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si, sj):
             - (nx * bx + ny * by + nz * bz))  # fmt: skip
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _in_piece(c, piece, cos_beta):
     """Whether a normal with n·a = c lies in ``piece`` (with the splice slack)."""
     if piece == CAP_UP:
@@ -133,7 +133,7 @@ def _in_piece(c, piece, cos_beta):
     return abs(c) <= cos_beta + SPAN_SLACK
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _core(nx, ny, nz, ax, ay, az, piece, y_cap, x_torus):
     """The core point C(n) of a body (relative to its centre) in ``piece``."""
     if piece != TORUS:
@@ -148,7 +148,7 @@ def _core(nx, ny, nz, ax, ay, az, piece, y_cap, x_torus):
     return k * rx, k * ry, k * rz
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _tangent_basis(nx, ny, nz):
     """Two unit vectors completing n to an orthonormal frame."""
     if abs(nx) < 0.9:
@@ -160,7 +160,7 @@ def _tangent_basis(nx, ny, nz):
     return ux, uy, uz, ny * uz - nz * uy, nz * ux - nx * uz, nx * uy - ny * ux
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _tt_state(nx, ny, nz, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, xi, xj):
     """The torus–torus piece of g less the constant r_i + r_j, f(n), with the
     pieces a Newton sweep reuses: (f, c_i, c_j, s_i², s_j², s_i, s_j),
@@ -174,7 +174,7 @@ def _tt_state(nx, ny, nz, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, xi, xj):
     return xi * si + xj * sj - (nx * bx + ny * by + nz * bz), ci, cj, si2, sj2, si, sj
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def torus_torus(nx, ny, nz, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, xi, xj, floor, cbi, cbj):
     """Newton's method on the sphere for the torus–torus piece of g,
     f(n) = x_i √(1 − (n·a_i)²) + x_j √(1 − (n·a_j)²) − n·b, from n.
@@ -193,13 +193,17 @@ def torus_torus(nx, ny, nz, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, xi, xj, fl
     until f does not grow. Returns (nx, ny, nz, f, sweeps, converged)."""
     value, ci, cj, si2, sj2, si, sj = _tt_state(nx, ny, nz, bx, by, bz, aix, aiy, aiz,
                                                 ajx, ajy, ajz, xi, xj)  # fmt: skip
+    # lengths are compared squared, and each reciprocal is taken once: a
+    # sweep's time is its chain of square roots and divisions
     for sweep in range(1, SWEEP_CAP + 1):
         if value <= floor and abs(ci) <= cbi and abs(cj) <= cbj:
             return nx, ny, nz, value, sweep - 1, True  # a separating normal (docstring)
         if si2 < 1e-16 or sj2 < 1e-16:
             return nx, ny, nz, value, sweep, False  # on an axis: not a torus normal
-        ki = -xi * ci / si
-        kj = -xj * cj / sj
+        ri = xi / si  # x/s
+        rj = xj / sj
+        ki = -ci * ri
+        kj = -cj * rj
         gx = ki * aix + kj * ajx - bx
         gy = ki * aiy + kj * ajy - by
         gz = ki * aiz + kj * ajz - bz
@@ -207,8 +211,8 @@ def torus_torus(nx, ny, nz, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, xi, xj, fl
         e1x, e1y, e1z, e2x, e2y, e2z = _tangent_basis(nx, ny, nz)
         g1 = gx * e1x + gy * e1y + gz * e1z
         g2 = gx * e2x + gy * e2y + gz * e2z
-        hi = -xi / (si2 * si)
-        hj = -xj / (sj2 * sj)
+        hi = -ri / si2  # −x/s³
+        hj = -rj / sj2
         ai1 = aix * e1x + aiy * e1y + aiz * e1z
         ai2 = aix * e2x + aiy * e2y + aiz * e2z
         aj1 = ajx * e1x + ajy * e1y + ajz * e1z
@@ -218,25 +222,27 @@ def torus_torus(nx, ny, nz, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, xi, xj, fl
         h22 = hi * ai2 * ai2 + hj * aj2 * aj2 - ngrad
         det = h11 * h22 - h12 * h12
         if h11 > 0.0 and det > 1e-300:
-            v1 = -(h22 * g1 - h12 * g2) / det
-            v2 = -(h11 * g2 - h12 * g1) / det
+            inv = 1.0 / det
+            v1 = -(h22 * g1 - h12 * g2) * inv
+            v2 = -(h11 * g2 - h12 * g1) * inv
         else:
             scale = 1.0 / max(abs(ngrad), 1e-300)
             v1 = -g1 * scale
             v2 = -g2 * scale
-        step = math.sqrt(v1 * v1 + v2 * v2)
-        if step > MAX_STEP:
-            v1 *= MAX_STEP / step
-            v2 *= MAX_STEP / step
-            step = MAX_STEP
-        if step < SWEEP_TOL:
+        step2 = v1 * v1 + v2 * v2
+        if step2 > MAX_STEP * MAX_STEP:
+            shrink = MAX_STEP / math.sqrt(step2)
+            v1 *= shrink
+            v2 *= shrink
+            step2 = MAX_STEP * MAX_STEP
+        if step2 < SWEEP_TOL * SWEEP_TOL:
             return nx, ny, nz, value, sweep, True
         for _ in range(30):
-            tx = nx + v1 * e1x + v2 * e2x
-            ty = ny + v1 * e1y + v2 * e2y
-            tz = nz + v1 * e1z + v2 * e2z
-            inv = 1.0 / math.sqrt(tx * tx + ty * ty + tz * tz)
-            tx, ty, tz = tx * inv, ty * inv, tz * inv
+            # n + v1 e1 + v2 e2 has length √(1 + |v|²): (n, e1, e2) is orthonormal
+            inv = 1.0 / math.sqrt(1.0 + step2)
+            tx = (nx + v1 * e1x + v2 * e2x) * inv
+            ty = (ny + v1 * e1y + v2 * e2y) * inv
+            tz = (nz + v1 * e1z + v2 * e2z) * inv
             trial, tci, tcj, tsi2, tsj2, tsi, tsj = _tt_state(tx, ty, tz, bx, by, bz, aix, aiy, aiz,
                                                               ajx, ajy, ajz, xi, xj)  # fmt: skip
             # a step whose gain is below round-off is taken (it converges)
@@ -244,16 +250,16 @@ def torus_torus(nx, ny, nz, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, xi, xj, fl
                 break
             v1 *= 0.5
             v2 *= 0.5
-            step *= 0.5
+            step2 *= 0.25
         nx, ny, nz, value = tx, ty, tz, trial
         ci, cj, si2, sj2, si, sj = tci, tcj, tsi2, tsj2, tsi, tsj
-        if step < SWEEP_DONE:
+        if step2 < SWEEP_DONE * SWEEP_DONE:
             # quadratic convergence: what is left of the error is ~ step²
             return nx, ny, nz, value, sweep, True
     return nx, ny, nz, value, SWEEP_CAP, False
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _cap_torus(px, py, pz, ax, ay, az, x_torus, r_sum, sign):
     """Critical points of a cap (core point P, relative to the torus body's
     centre) against a torus (axis a, centre circle radius ``x_torus``).
@@ -291,7 +297,7 @@ def _cap_torus(px, py, pz, ax, ay, az, x_torus, r_sum, sign):
     return best_ok, best[0], best[1], best[2], best[3], best[4], best[5], best[6]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _solve(pi, pj, nx, ny, nz, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si, sj):
     """The critical point of g for the pieces ``pi`` of i and ``pj`` of j
     (j's piece is that of −n), starting from n for torus–torus. Returns
@@ -328,7 +334,7 @@ def _solve(pi, pj, nx, ny, nz, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si, sj)
     return ok, mx, my, mz, g, sweeps, qualifies
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _curvature(nx, ny, nz, ax, ay, az, piece, r_cap, r_torus, x_torus, e1x, e1y, e1z, e2x, e2y,
                e2z):  # fmt: skip
     """The curvature tensor of a body at normal ±n, in the tangent basis
@@ -349,23 +355,58 @@ def _curvature(nx, ny, nz, ax, ay, az, piece, r_cap, r_torus, x_torus, e1x, e1y,
     return meridian + extra * t1 * t1, extra * t1 * t2, meridian + extra * t2 * t2
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
+def _excess_curvature(c, x_torus, r_torus):
+    """On the torus at n·a = c: the parallel curvature less the meridian's,
+    sin φ/ρ − 1/r_torus = −x_torus/(r_torus ρ), ρ = x_torus + r_torus sin φ,
+    with sin φ = √(1 − c²); and sin φ."""
+    s = math.sqrt(max(0.0, 1.0 - c * c))
+    return -x_torus / (r_torus * (x_torus + r_torus * s)), s
+
+
+@njit(cache=True, inline="always", error_model="numpy")
 def _result(nx, ny, nz, g, pi, pj, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si, sj):
-    """The contract's tuple for a contact along n with overlap g."""
+    """The contract's tuple for a contact along n with overlap g.
+
+    Each body's curvature tensor in the tangent plane is m I + α t tᵀ (m the
+    meridian's 1/r; α the torus's excess curvature along the parallel, 0 on
+    a cap; t = a × n / sin φ), so with M = m_i + m_j the summed tensor has
+    det K = M² + M (α_i + α_j) + α_i α_j (1 − (t_i·t_j)²), and
+    t_i·t_j = (a_i·a_j − c_i c_j)/(s_i s_j): no tangent basis is needed."""
     yi, rci, xi, rti, _ = si
     yj, rcj, xj, rtj, _ = sj
-    cx, cy, cz = _core(nx, ny, nz, aix, aiy, aiz, pi, yi, xi)
-    radius = rci if pi != TORUS else rti
+    ci = nx * aix + ny * aiy + nz * aiz
+    cj = nx * ajx + ny * ajy + nz * ajz
+    alpha_i = alpha_j = 0.0
+    sin_i = sin_j = 0.0
+    if pi != TORUS:
+        radius = rci
+        mi = 1.0 / rci
+        k = yi * pi
+        cx, cy, cz = k * aix, k * aiy, k * aiz
+    else:
+        radius = rti
+        mi = 1.0 / rti
+        alpha_i, sin_i = _excess_curvature(ci, xi, rti)
+        # the core point x_torus (n − c a)/|n − c a|, |n − c a| = sin φ
+        k = xi / sin_i if sin_i > 0.0 else 0.0
+        cx, cy, cz = k * (nx - ci * aix), k * (ny - ci * aiy), k * (nz - ci * aiz)
+    if pj != TORUS:
+        mj = 1.0 / rcj
+    else:
+        mj = 1.0 / rtj
+        alpha_j, sin_j = _excess_curvature(cj, xj, rtj)
     arm = radius - 0.5 * g
     pxi, pyi, pzi = cx + arm * nx, cy + arm * ny, cz + arm * nz
-    e1x, e1y, e1z, e2x, e2y, e2z = _tangent_basis(nx, ny, nz)
-    a11, a12, a22 = _curvature(nx, ny, nz, aix, aiy, aiz, pi, rci, rti, xi,
-                               e1x, e1y, e1z, e2x, e2y, e2z)  # fmt: skip
-    b11, b12, b22 = _curvature(nx, ny, nz, ajx, ajy, ajz, pj, rcj, rtj, xj,
-                               e1x, e1y, e1z, e2x, e2y, e2z)  # fmt: skip
-    k11, k12, k22 = a11 + b11, a12 + b12, a22 + b22
+    m = mi + mj
+    det = m * m + m * (alpha_i + alpha_j)
+    if alpha_i != 0.0 and alpha_j != 0.0:
+        ss = sin_i * sin_j
+        tt = aix * ajx + aiy * ajy + aiz * ajz - ci * cj
+        if ss > 0.0:
+            det += alpha_i * alpha_j * max(0.0, ss * ss - tt * tt) / (ss * ss)
     # Hertz's equivalent radius of the relative curvature: 1/√(det K)
-    rcurv = 1.0 / math.sqrt(k11 * k22 - k12 * k12)
+    rcurv = 1.0 / math.sqrt(det)
     return (
         True, g, nx, ny, nz,
         pxi, pyi, pzi,
@@ -377,7 +418,7 @@ def _result(nx, ny, nz, g, pi, pj, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si,
 _APART = (False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _apart_along(nx, ny, nz):
     """Apart, with the normal n that separates them (g(n) <= 0) where the
     contract's tuple has the contact normal: :func:`contact_from` hands it
@@ -385,7 +426,7 @@ def _apart_along(nx, ny, nz):
     return (False, 0.0, nx, ny, nz, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def contact_with_sweeps(params, orient, i, j, bx, by, bz):
     """``pair_contact``'s tuple, then the torus–torus sweeps spent, the kind
     of the contact (0 apart, 1 cap–cap, 2 cap–torus, 3 torus–torus) and
@@ -395,7 +436,7 @@ def contact_with_sweeps(params, orient, i, j, bx, by, bz):
     return (result if result[0] else _APART), sweeps, kind, capped
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def contact_from(params, orient, i, j, bx, by, bz, wx, wy, wz, touched):
     """As :func:`contact_with_sweeps`, with the fast path started from the
     unit normal ``w`` (the pair's normal at the last step: a warm start)
@@ -414,7 +455,7 @@ def contact_from(params, orient, i, j, bx, by, bz, wx, wy, wz, touched):
     return _contact(bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si, sj, limit, wx, wy, wz, touched)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _bodies(params, orient, i, j):
     """The two axes, the shape tuples (y_cap, r_cap, x_torus, r_torus, cos β)
     and r_min,i + r_min,j of the pair, as scalars."""
@@ -427,7 +468,7 @@ def _bodies(params, orient, i, j):
     return aix, aiy, aiz, ajx, ajy, ajz, si, sj, params[i, P_R_MIN] + params[j, P_R_MIN]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _contact(bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si, sj, limit, wx, wy, wz, touched):
     """:func:`contact_from` for bounding spheres that overlap, on scalars
     only: a call that passes no arrays costs no reference counting, which
@@ -471,7 +512,7 @@ def _contact(bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si, sj, limit, wx, wy, wz
                        capped)  # fmt: skip
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _all_pieces(nx, ny, nz, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si, sj, d, sweeps, capped):
     """Every piece pair (torus–torus from the branch direction, the last
     normal tried and the best of the others); the smallest qualifying g."""
@@ -510,7 +551,7 @@ def _all_pieces(nx, ny, nz, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si, sj, d,
                     si, sj), sweeps, kind, capped)  # fmt: skip
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def pair_contact(params, orient, i, j, bx, by, bz):
     """Ovoids i and j with centres ``b`` apart (j's periodic image): the
     contract's tuple (see the module's docstring), rcurv the equivalent
@@ -526,7 +567,7 @@ def pair_contact(params, orient, i, j, bx, by, bz):
     return result if result[0] else _APART
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def pair_contact_history(params, orient, i, j, bx, by, bz, hist, e, column):
     """:func:`pair_contact` with the pair's geometry history (the shape
     declares ``geometry_history = GEOMETRY_HISTORY``): ``hist[e, column:
@@ -572,7 +613,7 @@ def sweep_statistics(params, orient, first, second, branches, starts=None):
                              np.ascontiguousarray(starts, dtype=np.float64))  # fmt: skip
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _sweep_statistics(params, orient, first, second, branches, starts):
     touching = 0
     torus = 0
@@ -593,7 +634,7 @@ def _sweep_statistics(params, orient, first, second, branches, starts):
     return touching, torus, sweeps, capped
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def wall_contact(params, orient, i, nx, ny, nz, distance):
     """Ovoid i against a rigid wall (manual §7.3) whose unit normal ``n``
     points into the assembly, its centre ``distance`` from the wall: the
