@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from oval_core.api import Assembly, InputError, RunParameters
+from oval_core.api import Assembly, InputError, RunParameters, hookimpl
 from oval_core.scene import Scene, Segment
 from oval_core.testing import BoundarySpec, parametrize_with_checks
 from oval_plugins.boundary_external_particles import plugin
@@ -388,3 +388,56 @@ def test_g_files_and_part_posn_mark_the_platen_particles(tmp_path, monkeypatch):
     shifts = re.findall(r'translate\(([-0-9.e]+),([-0-9.e]+)\)"[^>]*class="image"', svg)
     shifts += re.findall(r'class="image"[^>]*translate\(([-0-9.e]+),([-0-9.e]+)\)', svg)
     assert shifts and all(float(dy) == 0.0 for _, dy in shifts)
+
+
+REPO = Path(__file__).resolve().parents[3]
+
+
+def test_the_sample_toml_scene_finds_its_platen_files_beside_it():
+    from oval_core.cli import load_scene
+    from oval_core.run import Run
+
+    sc = load_scene(str(REPO / "samples" / "scenes" / "PlatenBiaxial.toml"), None)
+    run = Run(sc)
+    assert run.n == 1050 and run.periodic.tolist() == [1, 0, 1]
+    assert [len(s.radius) for s in run.platen_sets] == [25, 25]
+    # each platen particle was fitted to touch the sample without overlap
+    width = run.H0[0, 0]
+    inner, outer = run.pos[:1000], run.pos[1000:]
+    d = outer[:, None, :2] - inner[None, :, :2]
+    d[..., 0] -= width * np.round(d[..., 0] / width)
+    gap = np.linalg.norm(d, axis=2) - run.radius[1000:, None] - run.radius[None, :1000]
+    assert np.all(np.abs(gap.min(axis=1)) < 1e-9)
+
+
+@pytest.mark.slow
+def test_the_sample_biaxial_compression_between_platens(tmp_path):
+    """samples/runfiles/PlatenBiaxial as docs/boundaries.md reports it."""
+    from oval_core.formats.legacy import scene_from_legacy
+    from oval_core.run import Run
+
+    sc = scene_from_legacy(REPO / "samples" / "runfiles" / "PlatenBiaxial",
+                           REPO / "samples" / "startfiles" / "Dcircles_1000")  # fmt: skip
+    platens = REPO / "samples" / "platens"
+    sc.plugin_params[KEY] = {"files": [str(platens / "Pcircles_1000_bottom"),
+                                       str(platens / "Pcircles_1000_top")]}  # fmt: skip
+    records = []
+    run = Run(sc, out_dir=tmp_path)
+    run.registry.manager.register(Recorder(records))
+    run.run()
+    loading = [r for r in records if r["timer"] >= 2000.0]
+    p0 = -(loading[0]["stress"][0, 0] + loading[0]["stress"][1, 1]) / 2
+    q = [(r["stress"][0, 0] - r["stress"][1, 1]) / 2 / p0 for r in loading]
+    assert max(q) == pytest.approx(1.026, abs=0.01)
+    assert q[-1] == pytest.approx(0.74, abs=0.01)
+    assert records[-1]["energy_residual"] < 1e-3
+
+
+class Recorder:
+    def __init__(self, records):
+        self.records = records
+
+    @hookimpl
+    def oval_output(self, run, record):
+        self.records.append({"timer": record["timer"], "stress": record["stress"].copy(),
+                             "energy_residual": record["energy_residual"]})  # fmt: skip
