@@ -1,6 +1,7 @@
 """External-particle boundaries (manual §7.4, §8.1.12): sets of boundary
 particles — platens of circles (2D) or spheres (3D) — read from ``nplatn``
-files, that join the assembly as its last particles and confine it.
+files, that join the assembly as its last particles and confine it (in an
+ellipse scene as ellipses of ratio 1; oval and ovoid scenes are refused).
 
 Which files: OVAL asks "Name of a platen file:" once per set; oval does the
 same when it runs at a terminal, and otherwise takes the names from
@@ -38,8 +39,10 @@ from oval_core.api import BoundaryPlugin, InputError
 from .kernels import B_HEADER, S_FORCE, SET_SIZE
 from .platens import read_platen_file
 
-#: the shapes a platen particle can be: OVAL's are circles and spheres only (§7.4)
-ROUND_SHAPES = ("circle", "sphere")
+#: the shapes whose scenes take platen particles (OVAL's are circles and spheres,
+#: §7.4) and the extra shape columns that make one of their particles a circle:
+#: an ellipse of ratio 1 is a circle (ovals keep their ratio below 1, eq. 2)
+ROUND_SHAPES = {"circle": (), "sphere": (), "ellipse": (1.0,)}
 KEY = "boundary.external_particles"
 
 
@@ -110,7 +113,7 @@ class ExternalParticles(BoundaryPlugin):
             raise InputError(
                 f"external-particle boundaries are made of circles (2D) or spheres (3D) "
                 f"(manual §7.4), and this scene's particles are shape.{run.shape.name}, which "
-                "cannot hold them beside its own; use a circle or sphere assembly",
+                "cannot hold them beside its own; use a circle, ellipse or sphere assembly",
                 file=scene.startfile or None, field="kshape",
             )  # fmt: skip
         if scene.restart is not None:
@@ -147,8 +150,15 @@ class ExternalParticles(BoundaryPlugin):
             positions[:, d] -= low
             xcell[d, d] = high - low
         radius = np.concatenate([s.radius for s in sets])
-        shape_params = np.vstack([a.shape_params, radius[:, None]])
-        orientations = np.zeros((positions.shape[0], a.orientations.shape[1]))
+        extra = ROUND_SHAPES[run.shape.name]
+        rows = (
+            np.column_stack([radius, np.tile(extra, (radius.size, 1))])
+            if extra
+            else radius[:, None]
+        )
+        shape_params = np.vstack([a.shape_params, rows])
+        orientations = np.vstack([a.orientations,
+                                  np.zeros((radius.size, a.orientations.shape[1]))])  # fmt: skip
         lines = None
         if a.lines is not None:
             lines = np.concatenate([a.lines] + [s.lines for s in sets])

@@ -241,6 +241,38 @@ def test_the_held_stress_is_each_platen_s_force_over_its_area(tmp_path):
     assert run.last_record["energy_residual"] < 1e-6
 
 
+def test_an_ellipse_scene_takes_platen_circles_as_ellipses_of_ratio_one(tmp_path):
+    from oval_core.run import Run
+
+    count, half = 3, 0.4  # ellipses of major radius 0.5 and ratio 0.8, lying flat
+    ys = [half + (2 * half - 0.001) * k for k in range(count)]
+    pos = np.zeros((count, 3))
+    pos[:, 0], pos[:, 1] = 2.0, ys
+    assembly = Assembly(kshape=3, dim=2, xcell=np.diag([4.0, 2 * half * count, 1.0]),
+                        shape_params=np.tile([0.5, 0.8], (count, 1)), positions=pos,
+                        orientations=np.zeros((count, 1)), source="<ellipses>")  # fmt: skip
+    bottom, top = tmp_path / "Pbottom", tmp_path / "Ptop"
+    bottom.write_text(platen_text([(0.5, 2.0, ys[0] - half - 0.499)]))
+    top.write_text(platen_text([(0.5, 2.0, ys[-1] + half + 0.499)]))
+    params = RunParameters(algori=1, kn=1.0, kratio=1.0, frict=0.5, sep=0.4,
+                           pcrit=(0.3, 0.3, 0.0), rho=1.0, iupdtm=200, nplatn=2)  # fmt: skip
+    rate = (1.0e-5, -2.0e-5, 0, 0, 0, 0)
+    sc = Scene(name="ellipses", params=params, assembly=assembly,
+               segments=[Segment(icontr="000000", defrat=rate, igoal=70, finalv=300.0, ipts=300)],
+               plugins={"shape": "ellipse", "contact": "linear", "control": "servo",
+                        "writers": []},
+               plugin_params={KEY: {"files": [str(bottom), str(top)]}})  # fmt: skip
+    run = Run(sc)
+    assert run.n == 5
+    assert np.allclose(run.bound_r[3:], 0.5) and np.allclose(run.radius[3:], 0.5)
+    start = run.pos[3:].copy()
+    run.run()
+    assert np.allclose(run.pos[3:], start @ run.F.T, rtol=0, atol=1e-12)
+    columns = run.boundary.output_columns(run)
+    assert columns["platen1_stress"] < 0.0 and columns["platen2_stress"] < 0.0
+    assert run.last_record["energy_residual"] < 1e-5
+
+
 def test_a_scene_of_ovals_is_refused(tmp_path):
     from oval_core.run import Run
 
