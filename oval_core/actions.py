@@ -40,6 +40,7 @@ def run(
     progress: bool = True,
     extra_plugins: Sequence[str] = (),
     checkpoint_every: int | float | None = None,
+    threads: int | None = None,
 ) -> Result:
     """Run ``scene`` and return its ``Result``.
 
@@ -60,6 +61,10 @@ def run(
         Write the restart file ``C<name>.checkpoint`` every so many
         deformation steps (int) or seconds of wall-clock time (float), as
         ``oval run --checkpoint-every`` does; None: never.
+    threads : int or None
+        Threads of the kernel (``oval run --threads``); None: ``$OVAL_THREADS``,
+        else every core (one for fewer than 2000 particles). Results with a
+        given count are the same bits run after run; counts differ by round-off.
 
     Returns
     -------
@@ -88,7 +93,8 @@ def run(
     scene_run = replace(scene, plugins=plugins) if plugins != scene.plugins else scene
     folder = Path(out) if out is not None else Path(tempfile.mkdtemp(prefix=f"oval-{scene.name}-"))
     try:
-        simulation = Run(scene_run, out_dir=folder, extra_plugins=extra_plugins)
+        simulation = Run(scene_run, out_dir=folder, extra_plugins=extra_plugins,
+                         threads=threads)  # fmt: skip
     except PluginError as exc:  # name the scene file that chose the plugin
         if scene.runfile and str(scene.runfile) not in str(exc):
             raise PluginError(f"{scene.runfile}: {exc}") from None

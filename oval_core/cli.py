@@ -183,12 +183,15 @@ def apply_platens(scene, names) -> None:
 @click.option("--checkpoint-every", "checkpoint", metavar="N|Ns|Nmin|Nh", default=None,
               help="Write the restart file C<name>.checkpoint every N deformation steps, or "
                    "every N seconds/minutes/hours of wall-clock time.")  # fmt: skip
+@click.option("--threads", "threads", metavar="N", default=None,
+              help="Threads of the kernel (default: $OVAL_THREADS, else every core; one "
+                   "below 2000 particles). A given N gives the same bits every run.")  # fmt: skip
 @click.option("--platen", "platen_files", multiple=True, metavar="FILE",
               help="A platen file of external-particle boundaries (repeatable: one per "
                    "nplatn file, in order; manual §7.4).")  # fmt: skip
 @user_errors
 def run_command(runfile, startfile, out_dir, with_plugins, param_values, overwrite, resume,
-                checkpoint, platen_files) -> None:  # fmt: skip
+                checkpoint, threads, platen_files) -> None:  # fmt: skip
     """Run RUNFILE with STARTFILE (OVAL's legacy pair), or a TOML scene.
 
     With no arguments, asks for the names like OVAL does. With --resume DIR,
@@ -196,7 +199,10 @@ def run_command(runfile, startfile, out_dir, with_plugins, param_values, overwri
     checkpoint) on the path it came from.
     """
     from oval_core import actions  # the one implementation: oval.run
+    from oval_core.run import parse_threads
 
+    if threads is not None:
+        threads = parse_threads(threads, "--threads")
     every = checkpoint_interval(checkpoint)
     if resume is not None:
         if runfile or startfile or with_plugins or param_values or platen_files:
@@ -209,7 +215,7 @@ def run_command(runfile, startfile, out_dir, with_plugins, param_values, overwri
         apply_params(scene, param_values)
         apply_platens(scene, platen_files)
         guard_out_dir(scene, Path(out_dir), overwrite)
-    summary = actions.run(scene, out=out_dir, checkpoint_every=every).summary
+    summary = actions.run(scene, out=out_dir, checkpoint_every=every, threads=threads).summary
     if summary.get("stopped"):
         sys.exit(143 if str(summary["stopped"]).startswith("terminated") else 130)
 
@@ -411,9 +417,12 @@ def convert_command(runfile, startfile, output, with_plugins) -> None:
               help="throughput: also run the peer code on the same work and print the ratio.")
 @click.option("--peer-ranks", default=1, show_default=True,
               help="throughput: MPI ranks for the peer (mpirun -np).")  # fmt: skip
+@click.option("--threads", "threads", metavar="N[,N...]", default=None,
+              help="throughput: oval's kernel threads, one row per count (e.g. 1,2); "
+                   "default as oval run's.")  # fmt: skip
 @user_errors
 def bench_command(what, args, steps, repeat, dt_fractions, rates, algoris, duration, out_dir,
-                  slow, peer, peer_ranks) -> None:  # fmt: skip
+                  slow, peer, peer_ranks, threads) -> None:  # fmt: skip
     """Measurements and studies.
 
     \b
@@ -439,28 +448,37 @@ def bench_command(what, args, steps, repeat, dt_fractions, rates, algoris, durat
         if not args:
             raise click.UsageError("bench throughput needs one or more STARTFILEs")
         from oval_core.apps.peer_lammps import resolve_dfile
+        from oval_core.run import parse_threads
 
+        counts = [None]
+        if threads is not None:
+            counts = [parse_threads(t, "--threads") for t in threads.replace(",", " ").split()]
+            if not counts:
+                parse_threads(threads, "--threads")  # an empty list: the one-line error
         for name in args:
             # a bare name is also looked up among OVAL's samples (../shared)
             path = str(resolve_dfile(name))
-            if peer:
-                result = side_by_side(path, peer, steps=steps, repeat=repeat, ranks=peer_ranks)
-            else:
-                result = throughput(path, steps=steps, repeat=repeat)
-            click.echo(
-                f"{Path(path).name}: n={result['n']} steps={result['steps']} "
-                f"particle-steps/s={result['particle_steps_per_s']:.3e} "
-                f"(median of {repeat}; contacts {result['contacts']})"
-            )
-            if "ratio" in result:
+            for count in counts:
+                if peer:
+                    result = side_by_side(path, peer, steps=steps, repeat=repeat,
+                                          ranks=peer_ranks, threads=count)  # fmt: skip
+                else:
+                    result = throughput(path, steps=steps, repeat=repeat, threads=count)
                 click.echo(
-                    f"  {peer} ({peer_ranks} rank{'s' if peer_ranks > 1 else ''}): "
-                    f"particle-steps/s={result['peer_particle_steps_per_s']:.3e}  "
-                    f"oval/{peer} = {result['ratio']:.2f}"
+                    f"{Path(path).name}: n={result['n']} steps={result['steps']} "
+                    f"threads={result['threads']} "
+                    f"particle-steps/s={result['particle_steps_per_s']:.3e} "
+                    f"(median of {repeat}; contacts {result['contacts']})"
                 )
-            elif peer:
-                why = result.get("peer_skipped") or result.get("peer_error")
-                click.echo(f"  {peer}: no figure ({why})")
+                if "ratio" in result:
+                    click.echo(
+                        f"  {peer} ({peer_ranks} rank{'s' if peer_ranks > 1 else ''}): "
+                        f"particle-steps/s={result['peer_particle_steps_per_s']:.3e}  "
+                        f"oval/{peer} = {result['ratio']:.2f}"
+                    )
+                elif peer:
+                    why = result.get("peer_skipped") or result.get("peer_error")
+                    click.echo(f"  {peer}: no figure ({why})")
         return
     import tempfile
 

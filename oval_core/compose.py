@@ -146,6 +146,10 @@ class KernelPlan:
     geometry_history: int = 0
     #: the first of those columns in the contact history block (after the model's)
     geometry_column: int = -1
+    #: threads of the pair and integration stages, a compile-time constant:
+    #: 1 is the plain serial kernel; more split the particles into THREADS
+    #: ranges with per-thread force buffers (the same bits for a given count)
+    threads: int = 1
     #: stage module → the plugin that brought it ("shape.capsule"), so that an
     #: error in that module names the plugin; not part of the kernel's identity
     owners: dict[str, str] | None = field(default=None, compare=False, hash=False)
@@ -190,6 +194,7 @@ class KernelPlan:
             f"BOND_COLUMN = {bond}  # the history column > 0 while bonded (-1: none)\n"
             f"GEOMETRY_HISTORY = {geometry}  # the shape's per-contact geometry columns\n"
             f"GEOMETRY_COLUMN = {geometry_column}  # the first of them in the history block\n"
+            f"THREADS = {max(1, int(self.threads))}  # threads of the pair and integration stages\n"
             "# --- end of composed imports ---\n"
         )
 

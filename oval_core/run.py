@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import importlib.util
 import math
+import os
 import signal
 import threading
 import time
@@ -92,8 +93,10 @@ class Run:
     ``cflag``, ``hist``), ``summary_start`` and :meth:`macro`.
     """
 
-    def __init__(self, scene: Scene, out_dir: str | Path = ".", extra_plugins=()) -> None:
+    def __init__(self, scene: Scene, out_dir: str | Path = ".", extra_plugins=(),
+                 threads: int | str | None = None) -> None:  # fmt: skip
         self.scene = scene
+        self.requested_threads = threads
         self.out_dir = Path(out_dir)
         self.registry = Registry()
         self.params = scene.params
@@ -588,6 +591,8 @@ class Run:
 
     def _compose(self) -> None:
         """The scene's kernel: one stage per selected plugin (oval_core.compose)."""
+        self.threads = thread_count(self.requested_threads, self.n)
+        use_threads(self.threads)
         selected = {"shape": self.shape, "contact": self.contact, "boundary": self.boundary,
                     "control": self.control, "body": self.body}  # fmt: skip
         modules = {kind: self._stage_module(kind, plugin)
@@ -615,6 +620,7 @@ class Run:
             if getattr(self.contact, "bond_column", None) is not None else -1,
             geometry_history=self.geometry_history,
             geometry_column=self.geometry_column,
+            threads=self.threads,
         )
         self.kernel = compose(plan)
         self.bparams = np.ascontiguousarray(self.boundary.parameters(self), dtype=np.float64)
@@ -1397,6 +1403,7 @@ class Run:
     def _run_segment(self, segment) -> None:
         ipts = max(1, segment.ipts)
         kernel = self.kernel
+        use_threads(self.threads)  # another run in this process may have set numba's count
         per_step = bool(self.registry.hook.oval_after_step.get_hookimpls())
         rbound_max = float(self.bound_r.max())
         while True:
@@ -1424,6 +1431,63 @@ class Run:
                 if self.since_output:
                     self._output()
                 return
+
+
+#: below this many particles a run takes one thread unless told otherwise:
+#: the threads' fixed cost per step outweighs their gain (benchmarks/README.md, Threads)
+AUTO_THREADS_MIN_PARTICLES = 2000
+
+
+def available_cores() -> int:
+    """The cores this process may run on (its affinity; all cores where unknown)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
+
+
+def parse_threads(value, source: str) -> int:
+    """A thread count from ``--threads`` or ``OVAL_THREADS``: a whole number ≥ 1."""
+    text = str(value).strip()
+    try:
+        count = int(text)
+    except ValueError:
+        count = 0
+    if count < 1 or str(count) != text.lstrip("+"):
+        raise InputError(f"{source} must be a whole number of threads, 1 or more; got {text!r}")
+    return count
+
+
+def thread_count(requested, n: int) -> int:
+    """Threads of the composed kernel: ``requested`` (``--threads``), else
+    ``$OVAL_THREADS``, else every core this process may use — but one for a
+    scene of fewer than :data:`AUTO_THREADS_MIN_PARTICLES` particles. The
+    results depend on the count (the order of the force sums), never on how
+    the threads are scheduled."""
+    if requested is not None:
+        return parse_threads(requested, "--threads")
+    env = os.environ.get("OVAL_THREADS", "").strip()
+    if env:
+        return parse_threads(env, "OVAL_THREADS")
+    return available_cores() if n >= AUTO_THREADS_MIN_PARTICLES else 1
+
+
+def use_threads(threads: int) -> None:
+    """Let numba run the kernel's parallel loops on ``threads`` threads (at
+    most the threads numba started; a larger count still gives the same bits,
+    its ranges are only shared out over fewer threads)."""
+    if threads <= 1:
+        return  # a one-thread kernel has no parallel loops: numba's threads stay unstarted
+    if "OMP_WAIT_POLICY" not in os.environ and "GOMP_SPINCOUNT" not in os.environ:
+        # read by OpenMP when numba starts its threads (below, the first time):
+        # idle threads sleep instead of spinning. Spinning is a little faster on
+        # an otherwise idle machine but on a shared one (other jobs on the
+        # cores) a spinning thread took the core from the working one and a
+        # step ran 20× slower than on one thread (benchmarks/README.md, Threads)
+        os.environ["OMP_WAIT_POLICY"] = "passive"
+    import numba
+
+    numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))
 
 
 class _OutDirLock:

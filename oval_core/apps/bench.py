@@ -48,16 +48,18 @@ def benchmark_scene(startfile: str, steps: int, lateral: str = "fixed") -> Scene
 
 
 def throughput(startfile: str, steps: int = 2000, repeat: int = 3, lateral: str = "fixed",
-               out_dir: str = ".") -> dict:  # fmt: skip
+               out_dir: str = ".", threads: int | None = None) -> dict:  # fmt: skip
     """Median particle-steps/s of ``repeat`` runs of ``steps`` steps (after one
-    short warm-up run that compiles or loads the kernels)."""
+    short warm-up run that compiles or loads the kernels) on ``threads``
+    threads (None: as ``oval run`` chooses)."""
     from oval_core.api import Run
 
-    Run(benchmark_scene(startfile, 2, lateral), out_dir=out_dir).run()  # compile / load cache
+    scene = benchmark_scene(startfile, 2, lateral)
+    Run(scene, out_dir=out_dir, threads=threads).run()  # compile / load cache
     rates = []
     last = None
     for _ in range(repeat):
-        run = Run(benchmark_scene(startfile, steps, lateral), out_dir=out_dir)
+        run = Run(benchmark_scene(startfile, steps, lateral), out_dir=out_dir, threads=threads)
         started = time.perf_counter()
         run.run()
         wall = time.perf_counter() - started
@@ -73,6 +75,7 @@ def throughput(startfile: str, steps: int = 2000, repeat: int = 3, lateral: str 
         "contacts": int(last.n_contacts),
         "rebuilds": last.nupd,
         "lateral": lateral,
+        "threads": last.threads,
     }
 
 
@@ -80,7 +83,7 @@ PEERS = ("lammps",)
 
 
 def side_by_side(startfile: str, peer: str = "lammps", steps: int = 2000, repeat: int = 3,
-                 ranks: int = 1) -> dict:  # fmt: skip
+                 ranks: int = 1, threads: int | None = None) -> dict:  # fmt: skip
     """oval's throughput and the peer's on one D-file, measured one after the
     other in this call, and their ratio (oval / peer).
 
@@ -95,7 +98,7 @@ def side_by_side(startfile: str, peer: str = "lammps", steps: int = 2000, repeat
 
     if peer not in PEERS:
         raise ValueError(f"unknown peer {peer!r}: oval compares with {', '.join(PEERS)}")
-    ours = throughput(startfile, steps=steps, repeat=repeat)
+    ours = throughput(startfile, steps=steps, repeat=repeat, threads=threads)
     theirs = peer_lammps.run_peer(startfile, steps=steps, mode="oedo", repeat=repeat,
                                   ranks=ranks)  # fmt: skip
     row = dict(ours, peer=peer, peer_ranks=ranks)

@@ -43,7 +43,7 @@ the numbers go bad. Everything per particle and per contact happens here.
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from oval_core.kernels.mat3 import det3, inverse3, matmul3
 from oval_core.kernels.slots import (
@@ -99,7 +99,7 @@ from oval_core.kernels.slots import (
 # boundary_interactions, wall_planes, wall_contact, body_forces, cell_rate,
 # pair_contact_history,
 # DIM, HAS_BODY, HAS_WALLS, HAS_REACH, PERSISTENT_HISTORY, BOND_COLUMN,
-# GEOMETRY_HISTORY, GEOMETRY_COLUMN
+# GEOMETRY_HISTORY, GEOMETRY_COLUMN, THREADS
 # --- end of composed imports ---
 
 # IEEE-safe fast-math: allow contraction and reassociation, keep NaN/Inf
@@ -203,7 +203,7 @@ def release_contact(contacts, e, dissipation):
 
 
 @njit(cache=True, fastmath=FAST)
-def pair_contacts(p, c, cell, mparams, fpar, acc, L, need_stiff, need_balance, record):
+def pair_contacts(p, c, cell, mparams, fpar, acc, L, need_stiff, need_balance, record, work):
     """Stage 1: every candidate pair — geometry, force, stress (manual
     §8.1.14–16; σ = −(1/V) Σ f ⊗ l, here not yet divided by V).
 
@@ -217,14 +217,45 @@ def pair_contacts(p, c, cell, mparams, fpar, acc, L, need_stiff, need_balance, r
     is a contact: flagged, counted (ntacts, chi1's mean force, the mean
     overlap) and listed. A pair beyond the reach loses its history.
     """
-    pos, vel, omega, force, torque = p.pos, p.vel, p.omega, p.force, p.torque
-    mass, radius, params, orient = p.mass, p.radius, p.params, p.orient
-    start, nb_j, nb_k, hist, cflag = c.start, c.nb_j, c.nb_k, c.hist, c.cflag
-    stiff = cell.stiff
-    dt = fpar[F_DT]
     H = matmul3(cell.F, cell.H0)
     hcell = (H[0, 0], H[0, 1], H[0, 2], H[1, 0], H[1, 1], H[1, 2], H[2, 0], H[2, 1], H[2, 2])
     lg = (L[0, 0], L[0, 1], L[0, 2], L[1, 0], L[1, 1], L[1, 2], L[2, 0], L[2, 1], L[2, 2])
+    (s00, s01, s02, s10, s11, s12, s20, s21, s22, pot, slide, viscc, fsum, viscsum, oversum,
+     ncontact, nslide, max_overlap_ratio, worst) = pair_range(
+        p, c, hcell, lg, mparams, fpar, need_stiff, need_balance, record,
+        0, p.pos.shape[0], p.force, p.torque, cell.stiff,
+    )  # fmt: skip
+    stress = cell.stress
+    stress[0, 0] += s00
+    stress[0, 1] += s01
+    stress[0, 2] += s02
+    stress[1, 0] += s10
+    stress[1, 1] += s11
+    stress[1, 2] += s12
+    stress[2, 0] += s20
+    stress[2, 1] += s21
+    stress[2, 2] += s22
+    acc[A_SLIDE] += slide
+    acc[A_VISCC] += viscc
+    acc[A_POT] = pot
+    acc[A_NCONTACT] = ncontact
+    acc[A_NSLIDE] = nslide
+    acc[A_OVERLAP] = oversum / ncontact if ncontact > 0 else 0.0
+    return worst, max_overlap_ratio, fsum, viscsum
+
+
+@njit(cache=True, fastmath=FAST, inline="always")
+def pair_range(p, c, hcell, lg, mparams, fpar, need_stiff, need_balance, record, lo, hi,
+               force, torque, stiff):  # fmt: skip
+    """The pairs of particles ``lo`` ≤ i < ``hi`` (:func:`pair_contacts`):
+    forces and torques added to ``force``/``torque`` (n, 3), the stiffness to
+    ``stiff`` (3, 3); returns the nine stress sums, pot, slide, viscc, fsum,
+    viscsum, oversum, ncontact, nslide, the largest overlap ratio beyond the
+    guard and its contact (or −1)."""
+    pos, vel, omega = p.pos, p.vel, p.omega
+    mass, radius, params, orient = p.mass, p.radius, p.params, p.orient
+    start, nb_j, nb_k, hist, cflag = c.start, c.nb_j, c.nb_k, c.hist, c.cflag
+    dt = fpar[F_DT]
     # the core's own last history column: the energy this contact has
     # dissipated by sliding since it formed (for plots of dissipation)
     dissipation = hist.shape[1] - 1
@@ -236,7 +267,7 @@ def pair_contacts(p, c, cell, mparams, fpar, acc, L, need_stiff, need_balance, r
     max_overlap_ratio = 0.0
     worst = -1
     reach = fpar[F_REACH]
-    for i in range(pos.shape[0]):
+    for i in range(lo, hi):
         xi0, xi1, xi2 = pos[i, 0], pos[i, 1], pos[i, 2]
         for e in range(start[i], start[i + 1]):
             j = nb_j[e]
@@ -335,23 +366,96 @@ def pair_contacts(p, c, cell, mparams, fpar, acc, L, need_stiff, need_balance, r
             if overlap > overlap_limit * smaller and overlap / smaller > max_overlap_ratio:
                 max_overlap_ratio = overlap / smaller
                 worst = e
+    return (s00, s01, s02, s10, s11, s12, s20, s21, s22, pot, slide, viscc, fsum, viscsum,
+            oversum, ncontact, nslide, max_overlap_ratio, worst)  # fmt: skip
+
+
+#: columns of the per-thread sums of :func:`pair_contacts_threaded`
+PAIR_SUMS = 19
+
+
+@njit(cache=True, inline="always")
+def store_row(row, part):
+    """The 19 values :func:`pair_range` returns into one row of floats."""
+    row[0], row[1], row[2], row[3], row[4] = part[0], part[1], part[2], part[3], part[4]
+    row[5], row[6], row[7], row[8], row[9] = part[5], part[6], part[7], part[8], part[9]
+    row[10], row[11], row[12], row[13] = part[10], part[11], part[12], part[13]
+    row[14], row[15], row[16], row[17], row[18] = part[14], part[15], part[16], part[17], part[18]
+
+
+@njit(cache=True, fastmath=FAST, parallel=True)
+def pair_contacts_threaded(p, c, cell, mparams, fpar, acc, L, need_stiff, need_balance, record,
+                           work):  # fmt: skip
+    """:func:`pair_contacts` on THREADS threads, race-free and the same bits
+    for a given THREADS however the threads are scheduled.
+
+    Thread t takes the particles i of ``bounds[t]`` ≤ i < ``bounds[t+1]``
+    (ranges of about equal pair counts, :func:`thread_work`) and adds its
+    forces and torques (on i and on its partners j) into its own buffers
+    ``fbuf[t]``/``tbuf[t]``, its stiffness into ``sbuf[t]`` and its scalar
+    sums into row t of ``sums``; each contact's history belongs to its i, so
+    to one thread. The buffers are then added to the forces in thread order
+    (in parallel over particles, zeroing them for the next step) and the
+    sums likewise: the summation order differs from one thread's, so results
+    differ from it by round-off only.
+    """
+    bounds, fbuf, tbuf, sbuf, sums, _ = work
+    force, torque, stiff = p.force, p.torque, cell.stiff
+    n = p.pos.shape[0]
+    H = matmul3(cell.F, cell.H0)
+    hcell = (H[0, 0], H[0, 1], H[0, 2], H[1, 0], H[1, 1], H[1, 2], H[2, 0], H[2, 1], H[2, 2])
+    lg = (L[0, 0], L[0, 1], L[0, 2], L[1, 0], L[1, 1], L[1, 2], L[2, 0], L[2, 1], L[2, 2])
+    for t in prange(THREADS):
+        own_stiff = sbuf[t]
+        if need_stiff:
+            own_stiff[:, :] = 0.0
+        # thread 0 adds into the forces themselves: no other thread writes them here
+        own_force = force if t == 0 else fbuf[t]
+        own_torque = torque if t == 0 else tbuf[t]
+        part = pair_range(
+            p, c, hcell, lg, mparams, fpar, need_stiff, need_balance, record,
+            bounds[t], bounds[t + 1], own_force, own_torque, own_stiff,
+        )  # fmt: skip
+        store_row(sums[t], part)
+    # the other threads' buffers into the forces in thread order, over particles
+    # in parallel; thread s wrote rows ≥ bounds[s] only (its i and their j > i)
+    first = bounds[1]
+    rest = n - first
+    for t in prange(THREADS):
+        for i in range(first + t * rest // THREADS, first + (t + 1) * rest // THREADS):
+            for s in range(1, THREADS):
+                if i >= bounds[s]:
+                    for d in range(3):
+                        force[i, d] += fbuf[s, i, d]
+                        torque[i, d] += tbuf[s, i, d]
+                        fbuf[s, i, d] = 0.0
+                        tbuf[s, i, d] = 0.0
+    total = np.zeros(PAIR_SUMS)
+    worst = -1
+    max_overlap_ratio = 0.0
+    for t in range(THREADS):
+        for k in range(18):
+            total[k] += sums[t, k]
+        # the first largest, as one thread finds it
+        if sums[t, 18] >= 0 and sums[t, 17] > max_overlap_ratio:
+            max_overlap_ratio = sums[t, 17]
+            worst = int(sums[t, 18])
+        if need_stiff:
+            for a in range(3):
+                for b in range(3):
+                    stiff[a, b] += sbuf[t, a, b]
     stress = cell.stress
-    stress[0, 0] += s00
-    stress[0, 1] += s01
-    stress[0, 2] += s02
-    stress[1, 0] += s10
-    stress[1, 1] += s11
-    stress[1, 2] += s12
-    stress[2, 0] += s20
-    stress[2, 1] += s21
-    stress[2, 2] += s22
-    acc[A_SLIDE] += slide
-    acc[A_VISCC] += viscc
-    acc[A_POT] = pot
+    for a in range(3):
+        for b in range(3):
+            stress[a, b] += total[3 * a + b]
+    ncontact = int(total[15])
+    acc[A_SLIDE] += total[10]
+    acc[A_VISCC] += total[11]
+    acc[A_POT] = total[9]
     acc[A_NCONTACT] = ncontact
-    acc[A_NSLIDE] = nslide
-    acc[A_OVERLAP] = oversum / ncontact if ncontact > 0 else 0.0
-    return worst, max_overlap_ratio, fsum, viscsum
+    acc[A_NSLIDE] = total[16]
+    acc[A_OVERLAP] = total[14] / ncontact if ncontact > 0 else 0.0
+    return worst, max_overlap_ratio, total[12], total[13]
 
 
 @njit(cache=True, fastmath=FAST, inline="always")
@@ -598,22 +702,47 @@ def deform_cell(cell, ctl, acc, dt, volume, work_stress):
 
 
 @njit(cache=True, fastmath=FAST)
-def integrate(p, fpar, ipar, acc, affine, L, record):
+def integrate(p, fpar, ipar, acc, affine, L, record, work):
     """Stage 5, integration: leapfrog translation with body damping relative
     to the mean field (implicit at the mid-step velocity; coefficients per
     particle), positions by the cell's affine map plus the fluctuation, then
     the shape's rotation integrator.
 
     Returns (status, kinetic energy, body damping force sum, largest move²).
+    One thread (``work`` is unused; see :func:`integrate_threaded`).
     """
-    pos, vel, force, coef, mass = p.pos, p.vel, p.force, p.coef, p.mass
     dt = fpar[F_DT]
     krotat = ipar[I_KROTAT]
     fix_rot = krotat == 1 or krotat == 3
     fix_move = krotat == 2 or krotat == 3
+    bad, kin, viscb, damp_force, max_move2, body_work = translate_range(
+        p, dt, fix_move, affine, record, 0, p.pos.shape[0]
+    )
+    if bad >= 0:
+        ipar[I_BAD] = bad
+        return BAD_NUMBER, kin, damp_force, max_move2
+    wx = 0.5 * (L[2, 1] - L[1, 2])
+    wy = 0.5 * (L[0, 2] - L[2, 0])
+    wz = 0.5 * (L[1, 0] - L[0, 1])
+    dissipated, kinetic = rotate(
+        p.orient, p.omega, p.torque, p.inertia, p.coef, dt, wx, wy, wz, fix_rot
+    )
+    acc[A_VISCB] += viscb + dissipated
+    acc[A_WORK_BODY] += body_work
+    return DONE, kin + kinetic, damp_force, max_move2
+
+
+@njit(cache=True, fastmath=FAST, inline="always")
+def translate_range(p, dt, fix_move, affine, record, lo, hi):
+    """The translation of particles ``lo`` ≤ i < ``hi`` (:func:`integrate`).
+
+    Returns (the first particle whose position went bad or −1, kinetic
+    energy, body damping dissipation, body damping force sum, largest move²,
+    body-force work); it stops at a bad particle."""
+    pos, vel, force, coef, mass = p.pos, p.vel, p.force, p.coef, p.mass
     kin = viscb = damp_force = max_move2 = body_work = 0.0
     body = p.body
-    for i in range(pos.shape[0]):
+    for i in range(lo, hi):
         ux = uy = uz = 0.0
         if fix_move:
             vel[i, 0] = vel[i, 1] = vel[i, 2] = 0.0
@@ -641,17 +770,89 @@ def integrate(p, fpar, ipar, acc, affine, L, record):
         max_move2 = max(max_move2, (ux * ux + uy * uy + uz * uz) * dt * dt)
         pos[i, 0], pos[i, 1], pos[i, 2] = y0, y1, y2
         if not (y0 == y0 and y1 == y1 and y2 == y2):
-            ipar[I_BAD] = i
-            return BAD_NUMBER, kin, damp_force, max_move2
+            return i, kin, viscb, damp_force, max_move2, body_work
+    return -1, kin, viscb, damp_force, max_move2, body_work
+
+
+@njit(cache=True, fastmath=FAST, parallel=True)
+def integrate_threaded(p, fpar, ipar, acc, affine, L, record, work):
+    """:func:`integrate` on THREADS threads: thread t moves the particles of
+    its t-th of the range (translation, then the shape's rotation integrator
+    on its slice of the arrays) and keeps its sums in row t of ``isums``;
+    the sums are added in thread order (the same bits for a given THREADS)."""
+    isums = work[5]
+    dt = fpar[F_DT]
+    krotat = ipar[I_KROTAT]
+    fix_rot = krotat == 1 or krotat == 3
+    fix_move = krotat == 2 or krotat == 3
     wx = 0.5 * (L[2, 1] - L[1, 2])
     wy = 0.5 * (L[0, 2] - L[2, 0])
     wz = 0.5 * (L[1, 0] - L[0, 1])
-    dissipated, kinetic = rotate(
-        p.orient, p.omega, p.torque, p.inertia, coef, dt, wx, wy, wz, fix_rot
-    )
+    n = p.pos.shape[0]
+    for t in prange(THREADS):
+        lo = t * n // THREADS
+        hi = (t + 1) * n // THREADS
+        moved = translate_range(p, dt, fix_move, affine, record, lo, hi)
+        row = isums[t]
+        row[0], row[1], row[2] = moved[0], moved[1], moved[2]
+        row[3], row[4], row[5] = moved[3], moved[4], moved[5]
+        row[6] = row[7] = 0.0
+        if moved[0] < 0:
+            turned = rotate(
+                p.orient[lo:hi], p.omega[lo:hi], p.torque[lo:hi], p.inertia[lo:hi],
+                p.coef[lo:hi], dt, wx, wy, wz, fix_rot,
+            )  # fmt: skip
+            row[6], row[7] = turned[0], turned[1]
+    kin = viscb = damp_force = max_move2 = body_work = dissipated = kinetic = 0.0
+    for t in range(THREADS):
+        if isums[t, 0] >= 0:
+            ipar[I_BAD] = int(isums[t, 0])
+            return BAD_NUMBER, kin, damp_force, max_move2
+        kin += isums[t, 1]
+        viscb += isums[t, 2]
+        damp_force += isums[t, 3]
+        max_move2 = max(max_move2, isums[t, 4])
+        body_work += isums[t, 5]
+        dissipated += isums[t, 6]
+        kinetic += isums[t, 7]
     acc[A_VISCB] += viscb + dissipated
     acc[A_WORK_BODY] += body_work
     return DONE, kin + kinetic, damp_force, max_move2
+
+
+#: the stages that differ with the thread count: one thread runs the plain
+#: loops (no parallel code is compiled), more run the threaded ones
+if THREADS > 1:
+    pair_stage = pair_contacts_threaded
+    integrate_stage = integrate_threaded
+else:
+    pair_stage = pair_contacts
+    integrate_stage = integrate
+
+
+@njit(cache=True)
+def thread_work(start):
+    """The per-thread arrays of the threaded stages, for one neighbour list:
+    ``bounds`` (THREADS + 1,) int64, thread t's particles i of bounds[t] ≤ i <
+    bounds[t+1], cut so that each has about the same number of candidate
+    pairs; ``fbuf``, ``tbuf`` (THREADS, n, 3) each thread's forces and
+    torques (kept zero between steps; thread 0 adds into the forces
+    themselves and leaves its own zero); ``sbuf`` (THREADS, 3, 3) stiffness;
+    ``sums`` (THREADS, PAIR_SUMS) and ``isums`` (THREADS, 8) scalar sums.
+    With one thread all are empty."""
+    n = start.shape[0] - 1
+    threads = THREADS if THREADS > 1 else 0
+    bounds = np.zeros(threads + 1, dtype=np.int64)
+    if threads > 0:
+        pairs = start[n]
+        for t in range(1, threads):
+            bounds[t] = min(np.searchsorted(start, (t * pairs) // threads), n)
+            bounds[t] = max(bounds[t], bounds[t - 1])
+        bounds[threads] = n
+    fbuf = np.zeros((threads, n if threads else 0, 3))
+    tbuf = np.zeros((threads, n if threads else 0, 3))
+    return (bounds, fbuf, tbuf, np.zeros((threads, 3, 3)), np.zeros((threads, PAIR_SUMS)),
+            np.zeros((threads, 8)))  # fmt: skip
 
 
 @njit(cache=True, fastmath=FAST)
@@ -692,7 +893,7 @@ def account(acc, fpar, ipar, n, kin, damp_force, max_move2, fmean, viscsum, reco
 
 
 @njit(cache=True, fastmath=FAST)
-def step(state, deform, move, record):
+def step(state, deform, move, record, work):
     """One time step: the stages in their fixed order.
 
     With ``move`` False only the forces, the stress and the balance
@@ -702,6 +903,7 @@ def step(state, deform, move, record):
     status code (DONE or an error code). Only this function and
     :func:`run_steps` take the whole state: each stage gets the arrays it
     uses (a tuple of arrays costs a reference count per array and call).
+    ``work`` is :func:`thread_work` of the present neighbour list.
     """
     p, cell, fpar, ipar, acc = state.particles, state.cell, state.fpar, state.ipar, state.acc
     dt = fpar[F_DT]
@@ -710,9 +912,10 @@ def step(state, deform, move, record):
     L = mean_field_gradient(cell.F, cell.Fdot, deform)
     clear_forces(p.force, p.torque, cell.stress, cell.stiff, need_stiff)
     # 1 pair contacts, 2 boundary interactions (and walls), 3 body forces
-    worst, ratio, fsum, viscsum = pair_contacts(
-        p, state.contacts, cell, state.mparams, fpar, acc, L, need_stiff, need_balance, record
-    )
+    worst, ratio, fsum, viscsum = pair_stage(
+        p, state.contacts, cell, state.mparams, fpar, acc, L, need_stiff, need_balance, record,
+        work,
+    )  # fmt: skip
     acc[A_NBOUNDARY] = boundary_interactions(p, cell, state.bparams, dt, record)
     if HAS_WALLS:
         acc[A_NBOUNDARY] += wall_contacts(
@@ -736,7 +939,9 @@ def step(state, deform, move, record):
         affine, F_next, L = deform_cell(cell, state.control, acc, dt, volume, work_stress)
     else:
         affine, F_next = np.eye(3), cell.F.copy()
-    status, kin, damp_force, max_move2 = integrate(p, fpar, ipar, acc, affine, L, record)
+    status, kin, damp_force, max_move2 = integrate_stage(
+        p, fpar, ipar, acc, affine, L, record, work
+    )
     if status != DONE:
         return status
     for a in range(3):
@@ -798,6 +1003,7 @@ def run_steps(state, max_steps, rbound_max):
     """
     cell, fpar, ipar, acc = state.cell, state.fpar, state.ipar, state.acc
     algori = ipar[I_ALGORI]
+    work = thread_work(state.contacts.start)
     done = 0
     while done < max_steps:
         loop = ipar[I_LOOP]
@@ -806,7 +1012,7 @@ def run_steps(state, max_steps, rbound_max):
         while True:
             if needs_rebuild(cell.F, cell.F_build, fpar, ipar, acc, rbound_max):
                 return REBUILD, done
-            status = step(state, loop == 0, True, record)
+            status = step(state, loop == 0, True, record, work)
             ipar[I_SINCE_BUILD] += 1
             if status != DONE:
                 return status, done
@@ -829,4 +1035,4 @@ def run_steps(state, max_steps, rbound_max):
 @njit(cache=True, fastmath=FAST)
 def evaluate(state):
     """Contact forces, stress and balance of the present state, without moving it."""
-    return step(state, False, False, True)
+    return step(state, False, False, True, thread_work(state.contacts.start))

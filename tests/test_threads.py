@@ -1,0 +1,120 @@
+"""The threaded kernel (``--threads N``, ``OVAL_THREADS``): one thread and N
+threads agree to round-off (only the order of the force sums differs), a
+given N gives the same bits run after run, and a bad count is one line.
+
+Each thread count is its own composed kernel (THREADS is a compile-time
+constant), so the first run of these tests compiles a few kernels.
+"""
+
+from __future__ import annotations
+
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from oval_core.apps.bench import benchmark_scene
+from oval_core.cli import main
+from oval_core.errors import InputError
+from oval_core.run import AUTO_THREADS_MIN_PARTICLES, Run, parse_threads, thread_count
+
+REPO = Path(__file__).resolve().parents[1]
+SAMPLES = REPO / "samples"
+STEPS = 300
+
+
+def final_state(startfile: str, threads: int, lateral: str = "fixed") -> dict:
+    """The state after STEPS steps of the benchmark's compression on ``threads`` threads."""
+    run = Run(benchmark_scene(str(SAMPLES / "startfiles" / startfile), STEPS, lateral),
+              out_dir=tempfile.mkdtemp(prefix="oval-threads-"), threads=threads)  # fmt: skip
+    run.run()
+    assert run.threads == threads
+    return {
+        "pos": run.pos.copy(),
+        "vel": run.vel.copy(),
+        "omega": run.omega.copy(),
+        "orient": run.orient.copy(),
+        "force": run.force.copy(),
+        "stress": run.stress.copy(),
+        "F": run.F.copy(),
+        "acc": run.acc.copy(),
+        "contacts": int(run.n_contacts),
+    }
+
+
+def assert_round_off(one: dict, many: dict) -> None:
+    """Agreement to what a reordering of the sums allows, each array against
+    its own largest value: positions, orientations, stress, F and the energy
+    sums to 1e-11; the velocities, spins and net forces to 1e-6, for they are
+    the small imbalances of nearly balanced contact forces (chi1 ~ 1e-5 here),
+    so 1e-6 of them is ~1e-11 of the contact forces. Measured after 300 steps:
+    1e-13 and 1e-8 at most."""
+    assert one["contacts"] == many["contacts"]
+    tolerances = {"pos": 1e-11, "orient": 1e-11, "stress": 1e-11, "F": 1e-11, "acc": 1e-11,
+                  "vel": 1e-6, "omega": 1e-6, "force": 1e-6}  # fmt: skip
+    for key, tolerance in tolerances.items():
+        scale = max(float(np.abs(one[key]).max()), 1e-300)
+        assert np.abs(one[key] - many[key]).max() <= tolerance * scale, key
+
+
+@pytest.mark.parametrize(
+    "startfile, lateral",
+    [
+        ("Dcircles_1000", "servo"),  # disks; the servo also sums the stiffness per thread
+        ("Dspheres_1800", "fixed"),  # spheres
+        ("Dovals_1000_dense", "fixed"),  # a non-circular shape
+    ],
+)
+def test_one_and_two_threads_agree_to_round_off(startfile, lateral):
+    one = final_state(startfile, 1, lateral)
+    two = final_state(startfile, 2, lateral)
+    assert_round_off(one, two)
+
+
+def test_a_thread_count_gives_the_same_bits_every_run():
+    first = final_state("Dcircles_1000", 2)
+    second = final_state("Dcircles_1000", 2)
+    for key in ("pos", "vel", "omega", "force", "stress", "acc"):
+        assert np.array_equal(first[key], second[key]), key
+
+
+def test_more_threads_than_cores_still_agree():
+    # three ranges shared out over numba's threads (two on a two-core machine):
+    # the bits depend on the count, not on how many threads run them
+    assert_round_off(final_state("Dcircles_1000", 1), final_state("Dcircles_1000", 3))
+
+
+def test_the_default_is_every_core_but_one_for_a_small_scene(monkeypatch):
+    monkeypatch.delenv("OVAL_THREADS", raising=False)
+    from oval_core.run import available_cores
+
+    assert thread_count(None, AUTO_THREADS_MIN_PARTICLES - 1) == 1
+    assert thread_count(None, AUTO_THREADS_MIN_PARTICLES) == available_cores()
+    monkeypatch.setenv("OVAL_THREADS", "3")
+    assert thread_count(None, 10) == 3
+    assert thread_count(2, 10) == 2  # --threads before the environment
+
+
+@pytest.mark.parametrize("value", ["0", "-1", "two", "1.5", ""])
+def test_a_bad_count_is_an_input_error(value):
+    with pytest.raises(InputError, match="whole number of threads"):
+        parse_threads(value, "--threads")
+
+
+@pytest.mark.parametrize("value", ["0", "x"])
+def test_the_command_line_says_so_in_one_line(value):
+    result = CliRunner().invoke(main, ["run", str(SAMPLES / "runfiles" / "LoadComp"),
+                                       str(SAMPLES / "startfiles" / "Dcircles_1000"),
+                                       "--threads", value, "--out", "unused"])  # fmt: skip
+    assert result.exit_code == 2
+    lines = result.output.strip().splitlines()
+    assert lines == [f"oval: error: --threads must be a whole number of threads, 1 or more; "
+                     f"got {value!r}"]  # fmt: skip
+
+
+def test_a_bad_environment_value_names_it(monkeypatch):
+    monkeypatch.setenv("OVAL_THREADS", "0")
+    with pytest.raises(InputError, match="OVAL_THREADS must be a whole number"):
+        thread_count(None, 10)
