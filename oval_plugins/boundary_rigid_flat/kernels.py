@@ -16,18 +16,9 @@ import math
 
 from numba import njit
 
-
-@njit(cache=True, inline="always")
-def branch_vector(dx, dy, dz, kx, ky, kz, hcell, dim):
-    """Branch from the centre of i to the centre of j's image k: d + H·k (a
-    walled direction has no images: the neighbour search gives k = 0 there)."""
-    bx = dx + hcell[0] * kx + hcell[1] * ky
-    by = dy + hcell[3] * kx + hcell[4] * ky
-    if dim == 3:
-        bx += hcell[2] * kz
-        by += hcell[5] * kz
-        return bx, by, dz + hcell[6] * kx + hcell[7] * ky + hcell[8] * kz
-    return bx, by, 0.0
+# the branch to j's image k is d + H·k, as on periodic sides (a walled
+# direction has no images: the neighbour search gives k = 0 there)
+from oval_plugins.boundary_periodic.kernels import branch_vector  # noqa: F401
 
 
 @njit(cache=True)
