@@ -129,8 +129,8 @@ class Ovoid(ShapePlugin):
     kernel_module = "oval_plugins.shape_ovoid.kernels"
     # aspherical bodies need their own integrator (rotation.py)
     rotation = "oval_plugins.shape_ovoid.rotation:rotate_ovoid"
-    #: each pair's last normal, the warm start of its solve, and whether it
-    #: was a contact's (kernels.GEOMETRY_HISTORY)
+    #: each pair's last normal, the warm start of its solve, whether it was a
+    #: contact's, and what that solve spent (kernels.GEOMETRY_HISTORY)
     geometry_history = k.GEOMETRY_HISTORY
     dfile_columns = 7
     orientation_columns = 2
@@ -247,31 +247,27 @@ class Ovoid(ShapePlugin):
     @hookimpl(tryfirst=True)
     def oval_output(self, run, record: dict) -> None:
         """OVAL's ``sweep`` (§11): mean Newton sweeps per torus–torus contact,
-        over the contacts now touching (re-solved at this output from each
-        contact's warm start, as the step kernel solves it; the kernel keeps
-        no count). ``extra`` (the A-file's extra columns) gets
-        ``sweep`` too, ``torus_contacts`` and ``sweep_capped``, the contacts
-        where a torus–torus start hit the sweep cap."""
-        from oval_core.api import contact_table
-
-        if run.shape is not self:
+        over the contacts now touching, as the step kernel's last solve of
+        each spent them (its geometry history keeps the count: the first
+        output's are the cold starts of the run's first evaluation, later
+        ones warm started from the step before). ``extra`` (the A-file's
+        extra columns) gets ``sweep`` too, ``torus_contacts`` and
+        ``sweep_capped``, the contacts where a torus–torus start hit the
+        sweep cap."""
+        if run.shape is not self or run.geometry_column < 0:
             return
-        table = contact_table(run)
-        first = np.ascontiguousarray(table["i"], dtype=np.int64)
-        second = np.ascontiguousarray(table["j"], dtype=np.int64)
-        branches = np.ascontiguousarray(table["branch"], dtype=np.float64)
-        starts = None
-        if run.geometry_column >= 0:  # the warm starts the step kernel uses
-            columns = slice(run.geometry_column, run.geometry_column + self.geometry_history)
-            starts = run.hist[np.asarray(table["entry"], dtype=np.int64), columns]
-        _touching, torus, sweeps, capped = k.sweep_statistics(
-            run.params_block, run.orient, first, second, branches, starts
-        )
-        record["sweep"] = float(sweeps) / torus if torus else 0.0
+        count = run.n_candidates
+        first = run.geometry_column
+        sweeps, kind, capped = (run.hist[:count, first + c] for c in (k.H_SWEEPS, k.H_KIND,
+                                                                      k.H_CAPPED))  # fmt: skip
+        now = run.cflag[:count] != 0  # touching at the present positions
+        torus = now & (kind == 3)
+        n_torus = int(np.count_nonzero(torus))
+        record["sweep"] = float(sweeps[torus].sum()) / n_torus if n_torus else 0.0
         record.setdefault("extra", {})
         record["extra"]["sweep"] = record["sweep"]
-        record["extra"]["torus_contacts"] = int(torus)
-        record["extra"]["sweep_capped"] = int(capped)
+        record["extra"]["torus_contacts"] = n_torus
+        record["extra"]["sweep_capped"] = int(np.count_nonzero(now & (kind > 0) & (capped > 0)))
 
     # ------------------------------------------------------- what oval pack asks
     elongated = True

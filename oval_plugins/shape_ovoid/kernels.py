@@ -67,8 +67,14 @@ P_R_MIN = 8  # the smaller of r_cap and r_torus
 P_HALF_HEIGHT = 9  # axial half-height h
 N_PARAMS = 10
 # per-contact geometry history: the pair's last unit normal (a warm start) and
-# whether it was a contact's (1) or one that separated the pair (-1; 0: none)
-GEOMETRY_HISTORY = 4
+# whether it was a contact's (1) or one that separated the pair (-1; 0: none),
+# then what that solve spent (for OVAL's ``sweep`` column, §11): its torus–torus
+# Newton sweeps, the contact's kind (0 apart, 1 cap–cap, 2 cap–torus,
+# 3 torus–torus) and whether a torus–torus start hit SWEEP_CAP (1, else 0)
+GEOMETRY_HISTORY = 7
+H_SWEEPS = 4
+H_KIND = 5
+H_CAPPED = 6
 
 # slack on the span tests: a normal on a splice belongs to both pieces (the
 # surface is C¹ there, so both give the same g)
@@ -190,29 +196,40 @@ def torus_torus(nx, ny, nz, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, xi, xj, fl
     (G·e_k) and Hessian e_kᵀ H e_l − (n·G) δ_kl. Where that Hessian is not
     positive definite the step is the gradient's, scaled by 1/|n·G|. The
     step is limited to ``MAX_STEP`` radians and halved (up to 30 times)
-    until f does not grow. Returns (nx, ny, nz, f, sweeps, converged)."""
+    until f does not grow. Returns (nx, ny, nz, f, sweeps, converged, c_i,
+    c_j, s_i, s_j), the last four n·a and √(1 − (n·a)²) of each body at n."""
     value, ci, cj, si2, sj2, si, sj = _tt_state(nx, ny, nz, bx, by, bz, aix, aiy, aiz,
                                                 ajx, ajy, ajz, xi, xj)  # fmt: skip
-    # lengths are compared squared, and each reciprocal is taken once: a
-    # sweep's time is its chain of square roots and divisions
+    # lengths are compared squared, each reciprocal is taken once and the
+    # tangent basis comes from a_i: a sweep's time is its chain of square
+    # roots and divisions
     for sweep in range(1, SWEEP_CAP + 1):
         if value <= floor and abs(ci) <= cbi and abs(cj) <= cbj:
-            return nx, ny, nz, value, sweep - 1, True  # a separating normal (docstring)
+            return nx, ny, nz, value, sweep - 1, True, ci, cj, si, sj  # a separating normal
         if si2 < 1e-16 or sj2 < 1e-16:
-            return nx, ny, nz, value, sweep, False  # on an axis: not a torus normal
-        ri = xi / si  # x/s
-        rj = xj / sj
+            return nx, ny, nz, value, sweep, False, ci, cj, si, sj  # on an axis: not a torus normal
+        inv_si = 1.0 / si
+        inv_sj = 1.0 / sj
+        ri = xi * inv_si  # x/s
+        rj = xj * inv_sj
         ki = -ci * ri
         kj = -cj * rj
         gx = ki * aix + kj * ajx - bx
         gy = ki * aiy + kj * ajy - by
         gz = ki * aiz + kj * ajz - bz
         ngrad = nx * gx + ny * gy + nz * gz
-        e1x, e1y, e1z, e2x, e2y, e2z = _tangent_basis(nx, ny, nz)
+        if si2 > 1e-4:
+            # e1 = (a_i − c_i n)/s_i, unit for unit n, a_i; e2 = n × e1
+            e1x = (aix - ci * nx) * inv_si
+            e1y = (aiy - ci * ny) * inv_si
+            e1z = (aiz - ci * nz) * inv_si
+            e2x, e2y, e2z = ny * e1z - nz * e1y, nz * e1x - nx * e1z, nx * e1y - ny * e1x
+        else:
+            e1x, e1y, e1z, e2x, e2y, e2z = _tangent_basis(nx, ny, nz)
         g1 = gx * e1x + gy * e1y + gz * e1z
         g2 = gx * e2x + gy * e2y + gz * e2z
-        hi = -ri / si2  # −x/s³
-        hj = -rj / sj2
+        hi = -ri * inv_si * inv_si  # −x/s³
+        hj = -rj * inv_sj * inv_sj
         ai1 = aix * e1x + aiy * e1y + aiz * e1z
         ai2 = aix * e2x + aiy * e2y + aiz * e2z
         aj1 = ajx * e1x + ajy * e1y + ajz * e1z
@@ -236,10 +253,14 @@ def torus_torus(nx, ny, nz, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, xi, xj, fl
             v2 *= shrink
             step2 = MAX_STEP * MAX_STEP
         if step2 < SWEEP_TOL * SWEEP_TOL:
-            return nx, ny, nz, value, sweep, True
+            return nx, ny, nz, value, sweep, True, ci, cj, si, sj
         for _ in range(30):
-            # n + v1 e1 + v2 e2 has length √(1 + |v|²): (n, e1, e2) is orthonormal
-            inv = 1.0 / math.sqrt(1.0 + step2)
+            # n + v1 e1 + v2 e2 has length √(1 + |v|²): (n, e1, e2) is orthonormal;
+            # below |v|² = 1e-6 the series of 1/√(1 + x) is exact to round-off
+            if step2 < 1e-6:
+                inv = 1.0 - step2 * (0.5 - 0.375 * step2)
+            else:
+                inv = 1.0 / math.sqrt(1.0 + step2)
             tx = (nx + v1 * e1x + v2 * e2x) * inv
             ty = (ny + v1 * e1y + v2 * e2y) * inv
             tz = (nz + v1 * e1z + v2 * e2z) * inv
@@ -255,8 +276,8 @@ def torus_torus(nx, ny, nz, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, xi, xj, fl
         ci, cj, si2, sj2, si, sj = tci, tcj, tsi2, tsj2, tsi, tsj
         if step2 < SWEEP_DONE * SWEEP_DONE:
             # quadratic convergence: what is left of the error is ~ step²
-            return nx, ny, nz, value, sweep, True
-    return nx, ny, nz, value, SWEEP_CAP, False
+            return nx, ny, nz, value, sweep, True, ci, cj, si, sj
+    return nx, ny, nz, value, SWEEP_CAP, False, ci, cj, si, sj
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -301,11 +322,14 @@ def _cap_torus(px, py, pz, ax, ay, az, x_torus, r_sum, sign):
 def _solve(pi, pj, nx, ny, nz, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si, sj):
     """The critical point of g for the pieces ``pi`` of i and ``pj`` of j
     (j's piece is that of −n), starting from n for torus–torus. Returns
-    (ok, nx, ny, nz, g, sweeps, qualifies): ``ok`` when the piece pair gave
-    a point, ``qualifies`` when its normal lies in both pieces' spans."""
+    (ok, nx, ny, nz, g, sweeps, qualifies, c_i, c_j, s_i, s_j): ``ok`` when
+    the piece pair gave a point, ``qualifies`` when its normal lies in both
+    pieces' spans; torus–torus gives n·a and √(1 − (n·a)²) of each body at
+    the point (for :func:`_result`), the others 0."""
     yi, rci, xi, rti, cbi = si
     yj, rcj, xj, rtj, cbj = sj
     sweeps = 0
+    ci = cj = sin_i = sin_j = 0.0
     if pi != TORUS and pj != TORUS:  # cap–cap: sphere against sphere
         dx = bx + pj * yj * ajx - pi * yi * aix
         dy = by + pj * yj * ajy - pi * yi * aiy
@@ -325,13 +349,13 @@ def _solve(pi, pj, nx, ny, nz, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si, sj)
         pz = bz + pj * yj * ajz
         ok, mx, my, mz, g, _, _, _ = _cap_torus(px, py, pz, aix, aiy, aiz, xi, rti + rcj, 1.0)
     else:
-        mx, my, mz, value, sweeps, ok = torus_torus(nx, ny, nz, bx, by, bz, aix, aiy, aiz, ajx,
-                                                    ajy, ajz, xi, xj, -(rti + rtj), cbi,
-                                                    cbj)  # fmt: skip
+        mx, my, mz, value, sweeps, ok, ci, cj, sin_i, sin_j = torus_torus(
+            nx, ny, nz, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, xi, xj, -(rti + rtj), cbi, cbj
+        )
         g = rti + rtj + value
     qualifies = (ok and _in_piece(mx * aix + my * aiy + mz * aiz, pi, cbi)
                  and _in_piece(-(mx * ajx + my * ajy + mz * ajz), pj, cbj))  # fmt: skip
-    return ok, mx, my, mz, g, sweeps, qualifies
+    return ok, mx, my, mz, g, sweeps, qualifies, ci, cj, sin_i, sin_j
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -356,17 +380,21 @@ def _curvature(nx, ny, nz, ax, ay, az, piece, r_cap, r_torus, x_torus, e1x, e1y,
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _excess_curvature(c, x_torus, r_torus):
+def _excess_curvature(c, s, x_torus, r_torus):
     """On the torus at n·a = c: the parallel curvature less the meridian's,
     sin φ/ρ − 1/r_torus = −x_torus/(r_torus ρ), ρ = x_torus + r_torus sin φ,
-    with sin φ = √(1 − c²); and sin φ."""
-    s = math.sqrt(max(0.0, 1.0 - c * c))
+    with sin φ = √(1 − c²) (``s``, when known: > 0); and sin φ."""
+    if not s > 0.0:
+        s = math.sqrt(max(0.0, 1.0 - c * c))
     return -x_torus / (r_torus * (x_torus + r_torus * s)), s
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _result(nx, ny, nz, g, pi, pj, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si, sj):
-    """The contract's tuple for a contact along n with overlap g.
+def _result(nx, ny, nz, g, pi, pj, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si, sj, ci, cj,
+            sin_i, sin_j):  # fmt: skip
+    """The contract's tuple for a contact along n with overlap g; c = n·a and
+    sin φ = √(1 − c²) of each body when the solve knows them (sin φ > 0),
+    else 0 and computed here.
 
     Each body's curvature tensor in the tangent plane is m I + α t tᵀ (m the
     meridian's 1/r; α the torus's excess curvature along the parallel, 0 on
@@ -375,10 +403,11 @@ def _result(nx, ny, nz, g, pi, pj, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si,
     t_i·t_j = (a_i·a_j − c_i c_j)/(s_i s_j): no tangent basis is needed."""
     yi, rci, xi, rti, _ = si
     yj, rcj, xj, rtj, _ = sj
-    ci = nx * aix + ny * aiy + nz * aiz
-    cj = nx * ajx + ny * ajy + nz * ajz
+    if not sin_i > 0.0:
+        ci = nx * aix + ny * aiy + nz * aiz
+    if not sin_j > 0.0:
+        cj = nx * ajx + ny * ajy + nz * ajz
     alpha_i = alpha_j = 0.0
-    sin_i = sin_j = 0.0
     if pi != TORUS:
         radius = rci
         mi = 1.0 / rci
@@ -387,7 +416,7 @@ def _result(nx, ny, nz, g, pi, pj, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si,
     else:
         radius = rti
         mi = 1.0 / rti
-        alpha_i, sin_i = _excess_curvature(ci, xi, rti)
+        alpha_i, sin_i = _excess_curvature(ci, sin_i, xi, rti)
         # the core point x_torus (n − c a)/|n − c a|, |n − c a| = sin φ
         k = xi / sin_i if sin_i > 0.0 else 0.0
         cx, cy, cz = k * (nx - ci * aix), k * (ny - ci * aiy), k * (nz - ci * aiz)
@@ -395,7 +424,7 @@ def _result(nx, ny, nz, g, pi, pj, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si,
         mj = 1.0 / rcj
     else:
         mj = 1.0 / rtj
-        alpha_j, sin_j = _excess_curvature(cj, xj, rtj)
+        alpha_j, sin_j = _excess_curvature(cj, sin_j, xj, rtj)
     arm = radius - 0.5 * g
     pxi, pyi, pzi = cx + arm * nx, cy + arm * ny, cz + arm * nz
     m = mi + mj
@@ -476,10 +505,10 @@ def _contact(bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si, sj, limit, wx, wy, wz
     d2 = bx * bx + by * by + bz * bz
     if d2 == 0.0:
         return _APART, 0, 0, False
-    d = math.sqrt(d2)
     if wx * wx + wy * wy + wz * wz > 0.5:
         nx, ny, nz = wx, wy, wz  # last step's normal: its g is near the minimum
-    else:
+    else:  # (|b| only here and in the fallback: a warm start needs none)
+        d = math.sqrt(d2)
         nx, ny, nz = bx / d, by / d, bz / d
     if touched <= 0.0 and _overlap(nx, ny, nz, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si,
                                    sj) <= 0.0:  # fmt: skip
@@ -489,7 +518,7 @@ def _contact(bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si, sj, limit, wx, wy, wz
     for _ in range(FAST_TRIES):
         pi = _piece(nx * aix + ny * aiy + nz * aiz, si[4])
         pj = _piece(-(nx * ajx + ny * ajy + nz * ajz), sj[4])
-        ok, mx, my, mz, g, spent, qualifies = _solve(
+        ok, mx, my, mz, g, spent, qualifies, ci, cj, sin_i, sin_j = _solve(
             pi, pj, nx, ny, nz, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si, sj
         )
         sweeps += spent
@@ -503,19 +532,21 @@ def _contact(bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si, sj, limit, wx, wy, wz
             if g < limit:  # the global minimum (see the module's docstring)
                 kind = 1 if (pi != TORUS and pj != TORUS) else (3 if pi == pj else 2)
                 return (_result(mx, my, mz, g, pi, pj, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz,
-                                si, sj), sweeps, kind, capped)  # fmt: skip
+                                si, sj, ci, cj, sin_i, sin_j), sweeps, kind, capped)  # fmt: skip
             break  # deep: search every piece pair
         if _overlap(mx, my, mz, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si, sj) <= 0.0:
             return _apart_along(mx, my, mz), sweeps, 0, capped
         nx, ny, nz = mx, my, mz
-    return _all_pieces(nx, ny, nz, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si, sj, d, sweeps,
+    return _all_pieces(nx, ny, nz, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si, sj, d2, sweeps,
                        capped)  # fmt: skip
 
 
 @njit(cache=True, error_model="numpy")
-def _all_pieces(nx, ny, nz, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si, sj, d, sweeps, capped):
-    """Every piece pair (torus–torus from the branch direction, the last
-    normal tried and the best of the others); the smallest qualifying g."""
+def _all_pieces(nx, ny, nz, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si, sj, d2, sweeps, capped):
+    """Every piece pair (torus–torus from the branch direction b/|b|, |b|² =
+    ``d2``, the last normal tried and the best of the others); the smallest
+    qualifying g."""
+    d = math.sqrt(d2)
     found = False
     best_g = 0.0
     bnx = bny = bnz = 0.0
@@ -524,7 +555,7 @@ def _all_pieces(nx, ny, nz, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si, sj, d,
         for pj in (CAP_UP, CAP_DOWN, TORUS):
             if pi == TORUS and pj == TORUS:
                 continue
-            ok, mx, my, mz, g, _, qualifies = _solve(
+            ok, mx, my, mz, g, _, qualifies, _, _, _, _ = _solve(
                 pi, pj, nx, ny, nz, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si, sj
             )
             if qualifies and (not found or g < best_g):
@@ -534,9 +565,24 @@ def _all_pieces(nx, ny, nz, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si, sj, d,
     starts[1, 0], starts[1, 1], starts[1, 2] = nx, ny, nz
     starts[2, 0], starts[2, 1], starts[2, 2] = bnx, bny, bnz
     for k in range(3 if found else 2):
-        ok, mx, my, mz, g, spent, qualifies = _solve(TORUS, TORUS, starts[k, 0], starts[k, 1],
-                                                     starts[k, 2], bx, by, bz, aix, aiy, aiz,
-                                                     ajx, ajy, ajz, si, sj)  # fmt: skip
+        ok, mx, my, mz, g, spent, qualifies, _, _, _, _ = _solve(
+            TORUS,
+            TORUS,
+            starts[k, 0],
+            starts[k, 1],
+            starts[k, 2],
+            bx,
+            by,
+            bz,
+            aix,
+            aiy,
+            aiz,
+            ajx,
+            ajy,
+            ajz,
+            si,
+            sj,
+        )
         sweeps += spent
         if not ok:
             capped = True
@@ -548,7 +594,7 @@ def _all_pieces(nx, ny, nz, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si, sj, d,
         return _apart_along(bnx, bny, bnz), sweeps, 0, capped
     kind = 1 if (bpi != TORUS and bpj != TORUS) else (3 if bpi == bpj else 2)
     return (_result(bnx, bny, bnz, best_g, bpi, bpj, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz,
-                    si, sj), sweeps, kind, capped)  # fmt: skip
+                    si, sj, 0.0, 0.0, 0.0, 0.0), sweeps, kind, capped)  # fmt: skip
 
 
 @njit(cache=True, error_model="numpy")
@@ -577,7 +623,9 @@ def pair_contact_history(params, orient, i, j, bx, by, bz, hist, e, column):
     The solve starts from it: an apart pair is mostly answered by g at that
     normal alone, a touching one takes about one torus–torus Newton sweep
     instead of three (its normal turns little in a step). The normal found
-    is written back."""
+    is written back, and beside it the sweeps that solve spent, the contact's
+    kind and whether a start hit the sweep cap (``H_SWEEPS``, ``H_KIND``,
+    ``H_CAPPED``), which the ``sweep`` column reads."""
     reach = params[i, P_BOUND] + params[j, P_BOUND]
     if bx * bx + by * by + bz * bz >= reach * reach:
         return _APART
@@ -590,12 +638,15 @@ def pair_contact_history(params, orient, i, j, bx, by, bz, hist, e, column):
         if _overlap(wx, wy, wz, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si, sj) <= 0.0:
             return _APART
         touched = 1.0  # not separating: the solve need not test it again
-    result, _sweeps, _kind, _capped = _contact(
+    result, sweeps, kind, capped = _contact(
         bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si, sj, limit, wx, wy, wz, touched
     )
     if result[2] != 0.0 or result[3] != 0.0 or result[4] != 0.0:
         hist[e, column], hist[e, column + 1], hist[e, column + 2] = result[2], result[3], result[4]
         hist[e, column + 3] = 1.0 if result[0] else -1.0
+        hist[e, column + H_SWEEPS] = sweeps
+        hist[e, column + H_KIND] = kind
+        hist[e, column + H_CAPPED] = 1.0 if capped else 0.0
     if not result[0]:
         return _APART
     return result

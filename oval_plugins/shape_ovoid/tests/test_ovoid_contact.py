@@ -243,7 +243,7 @@ def test_a_warm_start_finds_the_cold_contact():
     torus–torus iteration takes one sweep. The plugin declares the history."""
     from oval_plugins.shape_ovoid import kernels as k
 
-    assert plugin.geometry_history == k.GEOMETRY_HISTORY == 4
+    assert plugin.geometry_history == k.GEOMETRY_HISTORY == 7
     rng = np.random.default_rng(4)
     poses = shape_poses(SPEC, seed=3, pairs=20, per_pair=25)
     touching = warm_torus = 0
