@@ -423,6 +423,20 @@ class BoundaryPlugin:
         """The float array ``bparams`` handed to ``boundary_interactions``."""
         return np.zeros(1)
 
+    def restart_arrays(self, run) -> dict:
+        """The boundary's own state a C-file keeps beside the core's (name →
+        numpy array; stored as ``boundary_<name>``), so a restart continues
+        bit for bit: none for periodic sides (rigid walls' state is the
+        core's)."""
+        return {}
+
+    def restore_arrays(self, run, arrays: dict) -> None:
+        """Put back what :meth:`restart_arrays` saved (``arrays``, empty for
+        a C-file that holds none), once the restarted run's state is built
+        and the core's arrays are back; refuse (InputError) a file that
+        cannot continue this run. The saved arrays are also readable before
+        the state is built, as ``run.scene.restart["boundary_arrays"]``."""
+
 
 class ControlPlugin:
     """Base for control plugins (manual §8.2.1–2).

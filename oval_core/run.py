@@ -129,6 +129,10 @@ class Run:
         # that names its shape only with that very plugin
         check_shape_matches(assembly, self.shape)
         self.dim = self.shape.dim
+        if scene.restart is not None:
+            from oval_core.formats.restart import check_boundary
+
+            check_boundary(self, scene.restart)
         # a boundary made of extra particles (the platens of §7.4) adds them to the assembly
         extend = getattr(self.boundary, "extend_scene", None)
         if extend is not None:
@@ -713,7 +717,14 @@ class Run:
         if dim == 2:
             vel[:, 2] = 0.0
             spin[:, :2] = 0.0
-        # one common factor keeps both totals zero
+        # components a boundary holds (platens, §7.4) start at rest: the kernel
+        # would zero them at the first step, and that energy would not be counted
+        held = getattr(self.boundary, "held_components", None)
+        if held is not None:
+            held_vel, held_spin = held(self)
+            vel[held_vel] = 0.0
+            spin[held_spin] = 0.0
+        # one common factor keeps both totals zero (but for what a boundary holds)
         factor = p.rmsvel / math.sqrt(np.mean(np.sum(vel**2, axis=1)))
         self.vel[:] = vel * factor
         self.omega[:] = spin * factor

@@ -53,6 +53,11 @@ OPTIONAL_ARRAYS = ("cparams", "H0")
 #: entry's tangential history and contact flag, each wall's force and the
 #: moments' stress; stored as ``walls_<name>``, empty (w = 0) for a periodic run
 WALL_ARRAYS = ("plane", "hist", "flag", "force", "work_stress")
+#: the boundary plugin's own state: what its ``restart_arrays(run)`` returns,
+#: stored as ``boundary_<name>`` beside the boundary's name (``boundary``);
+#: a read C-file holds them as ``restart["boundary_arrays"]`` (none in older
+#: files, and for boundaries that keep nothing beyond the core's arrays)
+BOUNDARY_PREFIX = "boundary_"
 
 
 def _atomic(path: Path, write) -> Path:
@@ -152,6 +157,10 @@ def capture(run, resumable: bool = True) -> dict:
     if walls is not None:
         arrays.update({f"walls_{name}": np.array(getattr(walls, name), copy=True)
                        for name in WALL_ARRAYS})  # fmt: skip
+    keep = getattr(run.boundary, "restart_arrays", None)
+    if keep is not None:
+        arrays.update({BOUNDARY_PREFIX + name: np.array(value, copy=True)
+                       for name, value in keep(run).items()})  # fmt: skip
     return {"arrays": arrays, "scalars": scalars}
 
 
@@ -192,6 +201,7 @@ def write_cfile(path, run, state: dict | None = None) -> Path:
         h5.attrs["kind"] = "C"
         h5.attrs["shape"] = run.shape.name
         h5.attrs["contact"] = run.contact.name
+        h5.attrs["boundary"] = run.boundary.name
         for key, value in _source(run).items():
             h5.attrs[f"source_{key}"] = value
         _write_assembly(h5.create_group("assembly"), run.scene.assembly)
@@ -238,6 +248,8 @@ def read_cfile(path) -> dict:
         arrays.update({name: state[name][()] for name in OPTIONAL_ARRAYS if name in state})
         arrays.update({f"walls_{name}": state[f"walls_{name}"][()] for name in WALL_ARRAYS
                        if f"walls_{name}" in state})  # fmt: skip
+        boundary_arrays = {name[len(BOUNDARY_PREFIX):]: state[name][()] for name in state
+                           if name.startswith(BOUNDARY_PREFIX)}  # fmt: skip
         scalars = {name: state.attrs[name].item() for name in STATE_SCALARS}
         for name, default in RESUME_SCALARS.items():
             scalars[name] = int(state.attrs[name]) if name in state.attrs else default
@@ -248,7 +260,10 @@ def read_cfile(path) -> dict:
             "assembly": _read_assembly(h5["assembly"], path, shape),
             "shape": shape,
             "contact": str(h5.attrs["contact"]),
+            # "" in files written before the boundary's name was kept
+            "boundary": str(h5.attrs.get("boundary", "")),
             "arrays": arrays,
+            "boundary_arrays": boundary_arrays,
             "scalars": scalars,
             "source": source,
             "path": str(path),
@@ -287,6 +302,28 @@ def _restore_walls(run, restart: dict) -> dict:
     return arrays
 
 
+def check_boundary(run, restart: dict) -> None:
+    """Refuse a C-file whose boundary kept state of its own (platens, say)
+    for a run of another boundary; called as soon as the run has chosen its
+    boundary, before anything is built from the file."""
+    there = restart.get("boundary", "")
+    if restart.get("boundary_arrays") and there != run.boundary.name:
+        raise InputError(
+            f"the C-file was written by a run with boundary.{there}, which kept its own state "
+            f"there; this run has boundary.{run.boundary.name}, which cannot continue it",
+            file=restart["path"], field="istart",
+        )  # fmt: skip
+
+
+def _restore_boundary(run, restart: dict) -> None:
+    """Hand the boundary plugin the state it saved (its ``restore_arrays``)."""
+    check_boundary(run, restart)
+    saved = restart.get("boundary_arrays", {})
+    give_back = getattr(run.boundary, "restore_arrays", None)
+    if give_back is not None:
+        give_back(run, saved)
+
+
 def restore(run, restart: dict) -> None:
     """Put a C-file's state into a freshly built ``run`` of the same assembly.
 
@@ -311,6 +348,7 @@ def restore(run, restart: dict) -> None:
             file=restart["path"],
         )
     arrays = _restore_walls(run, restart)
+    _restore_boundary(run, restart)
     hist = arrays.get("hist")
     if hist is not None and hist.shape[1] < run.hist.shape[1]:
         # written before the shape kept geometry history (its columns sit before

@@ -36,8 +36,8 @@ import numpy as np
 
 from oval_core.api import BoundaryPlugin, InputError
 
-from .kernels import B_HEADER, S_FORCE, SET_SIZE
-from .platens import read_platen_file
+from .kernels import B_HEADER, S_FORCE, S_IDIREC, S_ITHFIX, S_IXFIX, S_START, S_STOP, SET_SIZE
+from .platens import PlatenSet, read_platen_file
 
 #: the shapes whose scenes take platen particles (OVAL's are circles and spheres,
 #: §7.4) and the extra shape columns that make one of their particles a circle:
@@ -117,12 +117,7 @@ class ExternalParticles(BoundaryPlugin):
                 file=scene.startfile or None, field="kshape",
             )  # fmt: skip
         if scene.restart is not None:
-            raise InputError(
-                "a restart (istart = 3 from a C-file, or oval run --resume) of a scene with "
-                "platen files is not supported yet: the C-file holds the platen particles "
-                "already; start from the D-file",
-                file=self._where(scene), field="istart",
-            )  # fmt: skip
+            return self._restarted_scene(run)
         sets = [read_platen_file(name, dim) for name in self.file_names(scene)]
         a = scene.assembly
         # kept on the run, not the plugin (one plugin object serves every run)
@@ -166,6 +161,65 @@ class ExternalParticles(BoundaryPlugin):
                                        orientations=orientations, xcell=xcell,
                                        lines=lines)  # fmt: skip
         return dataclasses.replace(scene, assembly=assembly)
+
+    def _restarted_scene(self, run):
+        """A restart (istart = 3, ``oval run --resume``): the C-file's
+        assembly holds the platen particles already and its cell is the
+        fitted one; the sets come back from the C-file's ``bparams`` (their
+        ranges, constraints and directions), so the platen files are not
+        read (nor asked for) again."""
+        scene, restart = run.scene, run.scene.restart
+        saved = restart.get("boundary_arrays", {}).get("bparams")
+        nplatn = int(scene.params.nplatn)
+        if saved is None:
+            raise InputError(
+                f"nplatn = {nplatn} asks for platens, but the C-file holds none (it was written "
+                "by a run without platens, or by an oval that did not keep them): start the "
+                "platen run from a D- or E-file, or give nplatn = 0",
+                file=restart["path"], field="nplatn",
+            )  # fmt: skip
+        nset = int(saved[0])
+        if nplatn and nplatn != nset:
+            raise InputError(
+                f"nplatn = {nplatn}, but the C-file's run had {nset} platen set(s), which a "
+                f"restart keeps: give nplatn = {nset}",
+                file=self._where(scene), field="nplatn",
+            )  # fmt: skip
+        a = scene.assembly
+        sets = []
+        for k in range(nset):
+            block = saved[B_HEADER + k * SET_SIZE : B_HEADER + (k + 1) * SET_SIZE]
+            start, stop = int(block[S_START]), int(block[S_STOP])
+            sets.append(PlatenSet(
+                ixfix=block[S_IXFIX : S_IXFIX + 3].astype(np.int64),
+                ithfix=block[S_ITHFIX : S_ITHFIX + 3].astype(np.int64),
+                idirec=int(block[S_IDIREC]), radius=a.shape_params[start:stop, 0].copy(),
+                positions=a.positions[start:stop].copy(), source=restart["path"],
+                lines=np.zeros(stop - start, dtype=np.int64),
+            ))  # fmt: skip
+        run.platen_sets, run.platen_start = sets, int(saved[B_HEADER + S_START])
+        if run.platen_start + sum(s.radius.size for s in sets) != a.n:
+            raise InputError(f"the C-file's platen sets do not end at its last particle ({a.n})",
+                             file=restart["path"])  # fmt: skip
+        return scene
+
+    def restart_arrays(self, run) -> dict:
+        """``bparams``: the sets (ranges, ixfix, ithfix, idirec) and each
+        set's net contact force of the last step."""
+        return {"bparams": run.bparams}
+
+    def restore_arrays(self, run, arrays: dict) -> None:
+        run.bparams[...] = arrays["bparams"]
+
+    def held_components(self, run) -> tuple[np.ndarray, np.ndarray]:
+        """(n, 3) bool each: the velocity and the spin components the kernel
+        constrains (ixfix, ithfix = 1), which random start velocities
+        (rmsvel) leave at zero."""
+        held = np.zeros((run.n, 3), dtype=bool), np.zeros((run.n, 3), dtype=bool)
+        for s, (start, stop) in zip(run.platen_sets, self.platen_ranges(run), strict=True):
+            held[0][start:stop] = s.ixfix.astype(bool)
+            held[1][start:stop] = s.ithfix.astype(bool)
+        return held
 
     def check(self, run) -> None:
         scene = run.scene

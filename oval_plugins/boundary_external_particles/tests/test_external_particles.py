@@ -7,8 +7,10 @@ energy balance closes; a periodic scene never imports the plugin."""
 from __future__ import annotations
 
 import re
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -473,3 +475,196 @@ class Recorder:
     def oval_output(self, run, record):
         self.records.append({"timer": record["timer"], "stress": record["stress"].copy(),
                              "energy_residual": record["energy_residual"]})  # fmt: skip
+
+
+# ------------------------------------------------------------------ restarts
+def restart_scene(scene, path, segments):
+    """``scene`` continued from the C-file ``path`` (istart = 3) on ``segments``."""
+    from oval_core.formats.restart import read_cfile
+
+    restart = read_cfile(path)
+    return Scene(name=scene.name + "Rest", params=scene.params, segments=segments,
+                 assembly=restart["assembly"], plugins=dict(scene.plugins),
+                 restart=restart)  # fmt: skip
+
+
+def whole_state(run) -> dict:
+    from oval_core.formats.restart import STATE_ARRAYS
+
+    return {name: getattr(run, name).copy() for name in STATE_ARRAYS + ("bparams", "H0")}
+
+
+def two_segments():
+    return [Segment(icontr="000000", defrat=(1e-5, -2e-5, 0, 0, 0, 0), igoal=70, finalv=120.0,
+                    ipts=40, idump=1),
+            Segment(icontr="000000", defrat=(-1e-5, -1e-5, 0, 0, 0, 0), igoal=70,
+                    finalv=120.0, ipts=40)]  # fmt: skip
+
+
+@pytest.mark.parametrize("ixfix", [(1, 1, 0), (1, 0, 0)])
+def test_a_c_file_restarts_a_platen_run_bit_for_bit(tmp_path, ixfix):
+    """N steps, C-file, restart (the platen files not read again), N more
+    steps == 2N steps in one run, every state array to the bit."""
+    from oval_core.run import Run
+
+    sc = column(tmp_path, two_segments(), ixfix=ixfix)
+    whole = Run(sc, out_dir=tmp_path / "whole")
+    whole.run()
+    dumped = tmp_path / "whole" / "C001-column"
+    for name in ("Pbottom", "Ptop"):
+        (tmp_path / name).unlink()  # the C-file holds the sets
+    rest = Run(restart_scene(sc, dumped, two_segments()[1:]), out_dir=tmp_path / "rest")
+    assert [s.ixfix.tolist() for s in rest.platen_sets] == [list(ixfix)] * 2
+    assert rest.periodic.tolist() == [1, 0, 1] and rest.platen_start == 3
+    rest.run()
+    a, b = whole_state(whole), whole_state(rest)
+    for name in a:
+        assert np.array_equal(a[name], b[name]), name
+    assert rest.last_record["extra"] == whole.last_record["extra"]
+
+
+def test_a_restart_keeps_the_c_file_s_platen_sets(tmp_path):
+    from oval_core.run import Run
+
+    sc = column(tmp_path, two_segments())
+    Run(sc, out_dir=tmp_path / "whole").run()
+    dumped = tmp_path / "whole" / "C001-column"
+    sc.params.nplatn = 3
+    with pytest.raises(InputError, match="had 2 platen set.*give nplatn = 2"):
+        Run(restart_scene(sc, dumped, two_segments()[1:]))
+    # a periodic run (nplatn = 0) cannot continue it: its particles would lose their platens
+    sc.params.nplatn = 0
+    with pytest.raises(InputError, match="boundary.external_particles") as info:
+        Run(restart_scene(sc, dumped, two_segments()[1:]))
+    assert info.value.file == str(dumped)
+
+
+def test_a_c_file_without_platens_does_not_start_a_platen_run(tmp_path):
+    from oval_core.formats.restart import write_cfile
+    from oval_core.run import Run
+
+    sc = column(tmp_path, two_segments())
+    sc.params.nplatn, sc.plugin_params = 0, {}
+    periodic = Run(sc, out_dir=tmp_path)
+    path = write_cfile(tmp_path / "Cperiodic", periodic)
+    sc.params.nplatn = 2
+    with pytest.raises(InputError, match="holds none") as info:
+        Run(restart_scene(sc, path, two_segments()[1:]))
+    assert (info.value.file, info.value.field) == (str(path), "nplatn")
+
+
+def _legacy_column(tmp_path, segments):
+    from oval_core.formats.dfile import write_dfile
+    from oval_core.formats.runfile import write_runfile
+
+    sc = column(tmp_path, segments)
+    write_runfile(tmp_path / "RunColumn", sc.params, sc.segments)
+    write_dfile(tmp_path / "Dcolumn", sc.assembly)
+    return ["run", "RunColumn", "Dcolumn", "--platen", "Pbottom", "--platen", "Ptop"]
+
+
+class Stop:
+    """Stops the run at output record ``at`` as Ctrl-C and SIGTERM do (a
+    flag the loop sees after its batch: it writes C<name>.emergency)."""
+
+    def __init__(self, at):
+        self.at = at
+
+    @hookimpl(trylast=True)  # after the writers have written the record
+    def oval_output(self, run, record):
+        if record["iout"] == self.at:
+            run._interrupted = "SIGINT"
+
+
+def test_a_platen_run_stopped_mid_segment_resumes_bit_for_bit(tmp_path, monkeypatch):
+    """Stopped (as by Ctrl-C) inside the first segment: ``--resume`` ends in
+    the state of the run that never stopped, with the same A- and B-files,
+    and without the platen files (the restart file holds the sets)."""
+    from oval_core.cli import apply_platens, load_scene, resume_scene
+    from oval_core.run import Run
+
+    monkeypatch.chdir(tmp_path)
+    _legacy_column(tmp_path, two_segments())
+
+    def scene():
+        sc = load_scene("RunColumn", "Dcolumn")
+        apply_platens(sc, ["Pbottom", "Ptop"])
+        sc.plugins["writers"] = ["afile", "bfile"]
+        return sc
+
+    whole = Run(scene(), out_dir=tmp_path / "whole")
+    whole.run()
+    first = Run(scene(), out_dir=tmp_path / "stopped")
+    first.registry.manager.register(Stop(at=10))
+    assert first.run()["stopped"].startswith("interrupted")
+    assert first.istep == 1 and (tmp_path / "stopped" / "CRunColumn.emergency").exists()
+    for name in ("Pbottom", "Ptop"):
+        (tmp_path / name).unlink()
+    resumed, folder = resume_scene("stopped")
+    again = Run(resumed, out_dir=folder)
+    assert again.istep == 1 and again.step_count == first.step_count
+    assert again.run()["stopped"] is None
+    a, b = whole_state(whole), whole_state(again)
+    for name in a:
+        assert np.array_equal(a[name], b[name]), name
+    for entry in ("ARunColumn.txt", "BRunColumn"):
+        assert (tmp_path / "stopped" / entry).read_text() == (
+            tmp_path / "whole" / entry).read_text(), entry  # fmt: skip
+
+
+def test_ctrl_c_leaves_a_c_file_that_restarts_a_platen_run(tmp_path):
+    from oval_core.run import Run
+
+    long = [Segment(icontr="000000", igoal=70, finalv=1e8, ipts=100000)]
+    args = _legacy_column(tmp_path, long)
+    process = subprocess.Popen([sys.executable, "-m", "oval_core.cli", *args, "--out", "out"],
+                               cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                               text=True)  # fmt: skip
+    bfile = tmp_path / "out" / "BRunColumn"
+    deadline = time.time() + 120
+    while time.time() < deadline and process.poll() is None:
+        if bfile.exists() and len(bfile.read_text().splitlines()) > 10:
+            break
+        time.sleep(0.2)
+    process.send_signal(signal.SIGINT)
+    out, err = process.communicate(timeout=60)
+    assert process.returncode == 130, out + err
+    restart = tmp_path / "out" / "CRunColumn.emergency"
+    sc = column(tmp_path, two_segments())
+    run = Run(restart_scene(sc, restart, two_segments()[1:]), out_dir=tmp_path / "again")
+    assert run.step_count > 0 and run.platen_start == 3
+    run.run()
+    assert np.all(run.vel[3:, :2] == 0.0)
+    assert run.last_record["energy_residual"] < 1e-5
+
+
+@pytest.mark.parametrize("ixfix, ithfix", [((1, 1, 0), (0, 0, 1)), ((1, 0, 0), (0, 0, 0))])
+def test_random_start_velocities_leave_the_held_components_at_rest(tmp_path, monkeypatch,
+                                                                   ixfix, ithfix):  # fmt: skip
+    """rmsvel > 0: the components the platens hold start at zero, the free
+    ones get their random share, and the energy balance sees the energy the
+    run starts with. Had they started moving, the kernel would zero them at
+    the first step, energy the balance never saw: 21 % and 6.5 % of it here
+    (the disks touch without overlap, so E0 is the whole energy; a periodic
+    column of four disks gives 5.7 %, the core's error of free collisions)."""
+    from oval_core.run import Run
+
+    def residual():
+        sc = column(tmp_path, [Segment(icontr="000000", igoal=70, finalv=300.0, ipts=30)],
+                    gap=1.0, pcrit=(0.0, 0.0, 0.0), ixfix=ixfix, ithfix=ithfix)  # fmt: skip
+        sc.params.rmsvel = 1e-5
+        run = Run(sc)
+        rms = np.sqrt(np.mean(np.sum(run.vel**2, axis=1)))
+        assert rms == pytest.approx(1e-5, rel=1e-12)
+        start = run.vel.copy(), run.omega.copy()
+        run.run()
+        return run.last_record["energy_residual"], start
+
+    closed, (vel, omega) = residual()
+    held = np.array(ixfix[:2], dtype=bool)
+    assert np.all(vel[3:, :2][:, held] == 0.0) and np.all(vel[3:, :2][:, ~held] != 0.0)
+    assert np.all((omega[3:, 2] == 0.0) == bool(ithfix[2]))
+    assert closed < 0.01
+    nothing_held = (np.zeros((5, 3), dtype=bool), np.zeros((5, 3), dtype=bool))
+    monkeypatch.setattr(type(plugin), "held_components", lambda self, run: nothing_held)
+    assert residual()[0] > 0.05
