@@ -194,10 +194,8 @@ class Run:
     MAX_STEPS = 2**53
 
     def _particle_error(self, i: int, message: str, field: str) -> InputError:
-        lines = self.scene.assembly.lines
-        return InputError(f"particle {i + 1} {message}", file=self.scene.assembly.source or None,
-                          line=int(lines[i]) if lines is not None else None,
-                          field=field)  # fmt: skip
+        source, line = self.scene.assembly.where(i)
+        return InputError(f"particle {i + 1} {message}", file=source, line=line, field=field)
 
     def _check_assembly(self) -> None:
         """Refuse sizes and places the time step and the neighbour search
@@ -380,6 +378,23 @@ class Run:
                          "the smaller radius into each other (a packing's overlaps are below "
                          "1 %); the energy they store will show in the first steps")  # fmt: skip
 
+    def _named_pair(self, a: int, b: int) -> tuple[int, int]:
+        """The pair in the order a message names it: the particle of the file
+        added later first (a platen file's, §7.4, which put it there)."""
+        if b < a:
+            a, b = b, a
+        assembly = self.scene.assembly
+        return (b, a) if assembly.where(b)[0] != assembly.where(a)[0] else (a, b)
+
+    def _other_line(self, b: int, a: int) -> str:
+        """`` (line L)`` of particle b, `` (line L of FILE)`` when its file is
+        not particle a's; empty when its line is not known."""
+        source, line = self.scene.assembly.where(b)
+        if line is None:
+            return ""
+        return f" (line {line})" if source == self.scene.assembly.where(a)[0] else (
+            f" (line {line} of {source})")  # fmt: skip
+
     def _check_coincident(self) -> None:
         """Two particles at one centre have no contact normal: refuse them (a
         particle line written twice), naming both lines."""
@@ -392,9 +407,8 @@ class Run:
         twins = np.flatnonzero(distance <= 1e-12 * self.radius[i])
         if twins.size:
             e = int(twins[0])
-            a, b = int(i[e]), int(j[e])
-            lines = self.scene.assembly.lines
-            also = f" (line {int(lines[b])})" if lines is not None else ""
+            a, b = self._named_pair(int(i[e]), int(j[e]))
+            also = self._other_line(b, a)
             raise self._particle_error(a, f"and particle {b + 1}{also} have the same centre: "
                                        "a particle written twice?", "x")  # fmt: skip
 
@@ -795,14 +809,14 @@ class Run:
         if status == self.kernel.OVERLAP:
             i, j = self.contact_pairs()
             e = int(self.ipar[I_BAD])
-            a, b = int(i[e]), int(j[e])
-            lines = self.scene.assembly.lines
-            where = f" (lines {lines[a]} and {lines[b]})" if lines is not None else ""
+            a, b = self._named_pair(int(i[e]), int(j[e]))
+            source, line = self.scene.assembly.where(a)
+            where = f" (line {line})" if line is not None else ""
             raise InputError(
-                f"particles {a + 1} and {b + 1}{where} overlap by more than half the smaller "
-                f"radius ({self.fpar[F_MAXOVERLAP]:g}); the StartFile is not a valid packing",
-                file=self.scene.assembly.source or None,
-                line=int(lines[a]) if lines is not None else None,
+                f"particles {a + 1}{where} and {b + 1}{self._other_line(b, a)} overlap by more "
+                f"than half the smaller radius ({self.fpar[F_MAXOVERLAP]:g}); the StartFile is "
+                "not a valid packing",
+                file=source, line=line,
             )
         self._check(status)
         self.pnrgy0 = self.acc[A_POT] / self.V0

@@ -139,9 +139,13 @@ class Assembly:
     orientations: np.ndarray
     beta: float | None = None
     source: str = ""
-    #: particle line numbers in the source file, for error messages
+    #: particle line numbers in the source file (0: not known), for error messages
     lines: np.ndarray | None = None
     shape: str = ""
+    #: particles appended from other files (a boundary's platens, §7.4): pairs
+    #: (first particle index, file), each part running to the next or the end;
+    #: their ``lines`` are lines of that file
+    parts: tuple = ()
 
     def __post_init__(self) -> None:
         legacy_name = KSHAPE_PLUGINS.get(self.kshape, "")
@@ -152,6 +156,15 @@ class Assembly:
     @property
     def n(self) -> int:
         return int(self.positions.shape[0])
+
+    def where(self, i: int) -> tuple[str | None, int | None]:
+        """The file and line of particle ``i`` (0-based), for messages."""
+        source = self.source
+        for first, name in self.parts:
+            if i >= first:
+                source = name
+        line = int(self.lines[i]) if self.lines is not None else 0
+        return source or None, line or None  # line 0: not known
 
     @property
     def legacy(self) -> bool:

@@ -154,12 +154,17 @@ class ExternalParticles(BoundaryPlugin):
         shape_params = np.vstack([a.shape_params, rows])
         orientations = np.vstack([a.orientations,
                                   np.zeros((radius.size, a.orientations.shape[1]))])  # fmt: skip
-        lines = None
-        if a.lines is not None:
-            lines = np.concatenate([a.lines] + [s.lines for s in sets])
+        # (0: no line known, an E-file's particles)
+        own = a.lines if a.lines is not None else np.zeros(a.n, dtype=np.int64)
+        lines = np.concatenate([own] + [s.lines for s in sets])
+        # messages about a platen particle name its platen file and line
+        parts, first = list(a.parts), a.n
+        for s in sets:
+            parts.append((first, s.source))
+            first += s.radius.size
         assembly = dataclasses.replace(a, positions=positions, shape_params=shape_params,
                                        orientations=orientations, xcell=xcell,
-                                       lines=lines)  # fmt: skip
+                                       lines=lines, parts=tuple(parts))  # fmt: skip
         return dataclasses.replace(scene, assembly=assembly)
 
     def _restarted_scene(self, run):

@@ -668,3 +668,24 @@ def test_random_start_velocities_leave_the_held_components_at_rest(tmp_path, mon
     nothing_held = (np.zeros((5, 3), dtype=bool), np.zeros((5, 3), dtype=bool))
     monkeypatch.setattr(type(plugin), "held_components", lambda self, run: nothing_held)
     assert residual()[0] > 0.05
+
+
+@pytest.mark.parametrize("extra, words", [((2.0, 0.5), "same centre"),
+                                          ((2.3, 0.45), "overlap by more")])  # fmt: skip
+def test_the_core_s_checks_name_the_platen_file_of_a_platen_particle(tmp_path, extra, words):
+    """A platen particle on a disk's centre, or too deep in it: the error
+    names the platen file and the particle's line there, and the disk's."""
+    from oval_core.run import Run
+
+    sc = column(tmp_path, [Segment(igoal=70, finalv=10.0)])
+    bottom = Path(sc.plugin_params[KEY]["files"][0])
+    text = bottom.read_text().splitlines()
+    text[3] = "2"
+    bottom.write_text("\n".join(text + [f"0.5 {extra[0]} {extra[1]}"]) + "\n")
+    sc.assembly.lines = np.array([7, 8, 9])
+    sc.assembly.source = "Dcolumn"
+    with pytest.raises(InputError, match=words) as info:
+        Run(sc)
+    error = info.value
+    assert (error.file, error.line) == (str(bottom), 6)
+    assert re.search(r"particles? 5 ", str(error)) and "1 (line 7 of Dcolumn)" in str(error)
