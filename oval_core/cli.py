@@ -375,24 +375,51 @@ def plugins_command() -> None:
 
 @main.command("convert")
 @click.argument("runfile")
-@click.argument("startfile")
-@click.option("-o", "--output", required=True, help="The TOML scene to write.")
+@click.argument("startfile", required=False)
+@click.option("-o", "--output", required=True,
+              help="The TOML scene to write (from a TOML scene: the RunFile).")  # fmt: skip
 @click.option("--with", "with_plugins", multiple=True, metavar="KIND.NAME",
               help="Select a plugin for the scene (repeatable), as in oval run.")  # fmt: skip
+@click.option("--platen", "platen_files", multiple=True, metavar="FILE",
+              help="A platen file (repeatable: one per nplatn file, in order; manual §7.4), "
+                   "written into the scene relative to it.")  # fmt: skip
 @user_errors
-def convert_command(runfile, startfile, output, with_plugins) -> None:
-    """Turn a legacy RunFile + StartFile pair into a TOML scene.
+def convert_command(runfile, startfile, output, with_plugins, platen_files) -> None:
+    """Turn a legacy RunFile + StartFile pair into a TOML scene, or a TOML
+    scene (RUNFILE ending .toml, no STARTFILE) into a RunFile.
 
     The scene's shape is the one the StartFile names: its kshape, or the
-    shape.<name> line of a D-file of a plugin's shape.
+    shape.<name> line of a D-file of a plugin's shape. From a TOML scene,
+    prints the oval run command that runs the RunFile as the scene runs
+    (its StartFile, --platen files, --with plugins and --param values).
     """
+    import shlex
+
+    from oval_core.apps.convert import put_platen_files, write_runfile_of
+
+    if not Path(output).resolve().parent.is_dir():
+        raise InputError("its folder does not exist", file=str(output), field="--output")
+    if Path(runfile).suffix == ".toml":
+        if startfile or with_plugins or platen_files:
+            raise click.UsageError("a TOML scene names its StartFile and plugins: give only "
+                                   "the .toml file and -o RUNFILE")  # fmt: skip
+        command, note = write_runfile_of(runfile, output)
+        click.echo(f"wrote {output}; run it with:\n  {shlex.join(command)}")
+        if note:
+            click.echo(note, err=True)
+        return
     from oval_core.formats.legacy import scene_from_legacy
     from oval_core.formats.toml_scene import write_scene_toml
 
+    if startfile is None:
+        raise click.UsageError("give the RunFile's STARTFILE (or a .toml scene to write a RunFile)")
     scene = scene_from_legacy(runfile, startfile)
     apply_with(scene, with_plugins)
+    note = put_platen_files(scene, platen_files, output)
     write_scene_toml(scene, output)
     click.echo(f"wrote {output}")
+    if note:
+        click.echo(note, err=True)
 
 
 @main.command("bench")

@@ -689,3 +689,65 @@ def test_the_core_s_checks_name_the_platen_file_of_a_platen_particle(tmp_path, e
     error = info.value
     assert (error.file, error.line) == (str(bottom), 6)
     assert re.search(r"particles? 5 ", str(error)) and "1 (line 7 of Dcolumn)" in str(error)
+
+
+# ------------------------------------------------------------------ oval convert
+def test_oval_convert_carries_the_platen_files_both_ways(tmp_path, monkeypatch):
+    """RunFile + D-file + --platen → a TOML scene naming the files relative to
+    itself; the scene → a RunFile (nplatn = the count) and the oval run
+    command with its --platen options; all three runs write the same B-file."""
+    import shlex
+
+    from oval_core.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    _legacy_column(tmp_path, [Segment(icontr="000000", defrat=(0, -1e-5, 0, 0, 0, 0), igoal=70,
+                                      finalv=50.0, ipts=10)])  # fmt: skip
+    (tmp_path / "scenes").mkdir()
+    runner = CliRunner()
+    result = runner.invoke(main, ["convert", "RunColumn", "Dcolumn", "-o", "scenes/column.toml",
+                                  "--platen", "Pbottom", "--platen", "Ptop"])  # fmt: skip
+    assert result.exit_code == 0, result.output
+    text = (tmp_path / "scenes" / "column.toml").read_text()
+    assert f'[plugin_params."{KEY}"]\nfiles = ["../Pbottom", "../Ptop"]' in text
+    result = runner.invoke(main, ["run", "scenes/column.toml", "--out", "toml"])
+    assert result.exit_code == 0, result.output
+    # and back, from another folder: the command's paths are relative to it
+    (tmp_path / "back").mkdir()
+    monkeypatch.chdir(tmp_path / "back")
+    result = runner.invoke(main, ["convert", "../scenes/column.toml", "-o", "RunBack"])
+    assert result.exit_code == 0, result.output
+    from oval_core.formats.runfile import read_runfile
+
+    assert read_runfile(tmp_path / "back" / "RunBack")[0].nplatn == 2
+    command = shlex.split(result.output.splitlines()[-1])
+    assert command == ["oval", "run", "RunBack", "../Dcolumn", "--platen", "../Pbottom",
+                       "--platen", "../Ptop"]  # fmt: skip
+    result = runner.invoke(main, [*command[1:], "--out", "legacy"])
+    assert result.exit_code == 0, result.output
+    records = [(tmp_path / folder / name).read_text().splitlines()[1:]
+               for folder, name in (("toml", "BRunColumn"), ("back/legacy", "BRunBack"))]  # fmt: skip
+    monkeypatch.chdir(tmp_path)
+    result = runner.invoke(main, ["run", "RunColumn", "Dcolumn", "--platen", "Pbottom",
+                                  "--platen", "Ptop", "--out", "direct"])  # fmt: skip
+    assert result.exit_code == 0, result.output
+    direct = (tmp_path / "direct" / "BRunColumn").read_text().splitlines()[1:]
+    assert records[0] == records[1] == direct and len(direct) > 3
+
+
+def test_oval_convert_checks_the_platen_files(tmp_path, monkeypatch):
+    from oval_core.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    _legacy_column(tmp_path, [Segment(igoal=70, finalv=10.0)])
+    runner = CliRunner()
+    result = runner.invoke(main, ["convert", "RunColumn", "Dcolumn", "-o", "c.toml",
+                                  "--platen", "Pbottom"])  # fmt: skip
+    assert result.exit_code == 2 and "nplatn = 2 asks for 2 platen file(s)" in result.output
+    result = runner.invoke(main, ["convert", "RunColumn", "Dcolumn", "-o", "c.toml",
+                                  "--platen", "Pbottom", "--platen", "Pnone"])  # fmt: skip
+    assert result.exit_code == 2 and "Pnone" in result.output and "not found" in result.output
+    # none given: the scene is written without them, and the user is told
+    result = runner.invoke(main, ["convert", "RunColumn", "Dcolumn", "-o", "c.toml"])
+    assert result.exit_code == 0 and "no --platen FILE was given" in result.output
+    assert KEY not in (tmp_path / "c.toml").read_text()
