@@ -112,11 +112,13 @@ def _piece(c, cos_beta):
 
 @njit(cache=True, inline="always", error_model="numpy")
 def _support(c, y_cap, r_cap, x_torus, r_torus, cos_beta):
-    """h(c), the support value of the ovoid along a normal with n·a = c."""
+    """h(c), the support value of the ovoid along a normal with n·a = c
+    (both pieces' values, then a select: cheaper than a branch that
+    mispredicts, as it does for the many pairs this screens)."""
     ac = abs(c)
-    if ac >= cos_beta:
-        return y_cap * ac + r_cap
-    return x_torus * math.sqrt(max(0.0, 1.0 - c * c)) + r_torus
+    cap = y_cap * ac + r_cap
+    torus = x_torus * math.sqrt(max(0.0, 1.0 - c * c)) + r_torus
+    return cap if ac >= cos_beta else torus
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -295,27 +297,24 @@ def _cap_torus(px, py, pz, ax, ay, az, x_torus, r_sum, sign):
     rx, ry, rz = px - along * ax, py - along * ay, pz - along * az
     rho = math.sqrt(rx * rx + ry * ry + rz * rz)
     if rho > 0.0:
-        ux, uy, uz = rx / rho, ry / rho, rz / rho
+        inv = 1.0 / rho
+        ux, uy, uz = rx * inv, ry * inv, rz * inv
     else:  # P on the axis: every point of the circle is critical; take one
         ux, uy, uz, _, _, _ = _tangent_basis(ax, ay, az)
-    best_ok = False
-    best = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-    for side in (1.0, -1.0):
-        # Q = side·x_torus·u; the torus normal (P − Q)/|P − Q| has radial part
-        # (rho − side·x_torus)·u, which must point along side·u
-        radial = rho - side * x_torus
-        if radial * side <= 0.0:
-            continue
-        qx, qy, qz = side * x_torus * ux, side * x_torus * uy, side * x_torus * uz
-        dx, dy, dz = px - qx, py - qy, pz - qz
-        dist = math.sqrt(dx * dx + dy * dy + dz * dz)
-        if dist == 0.0:
-            continue
-        g = r_sum - dist
-        if not best_ok or g < best[3]:
-            best_ok = True
-            best = (sign * dx / dist, sign * dy / dist, sign * dz / dist, g, qx, qy, qz)
-    return best_ok, best[0], best[1], best[2], best[3], best[4], best[5], best[6]
+    # Q = side·x_torus·u; the torus normal (P − Q)/|P − Q| has radial part
+    # (rho − side·x_torus)·u, which must point along side·u: side·rho > x_torus.
+    # The far side (−1) is consistent only when x_torus < −rho, and then
+    # |P − Q|² is smaller by 4|x_torus| rho than the near side's, which is
+    # consistent too: its g is never the smaller one. Only the near side counts.
+    if rho - x_torus <= 0.0:
+        return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    qx, qy, qz = x_torus * ux, x_torus * uy, x_torus * uz
+    dx, dy, dz = px - qx, py - qy, pz - qz
+    dist = math.sqrt(dx * dx + dy * dy + dz * dz)
+    if dist == 0.0:
+        return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    inv = sign / dist
+    return True, dx * inv, dy * inv, dz * inv, r_sum - dist, qx, qy, qz
 
 
 @njit(cache=True, inline="always", error_model="numpy")

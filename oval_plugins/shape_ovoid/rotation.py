@@ -40,7 +40,7 @@ import math
 from numba import njit
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _matrix(w, x, y, z):
     """The rotation matrix (body → world) of a unit quaternion, row by row."""
     return (
@@ -50,7 +50,7 @@ def _matrix(w, x, y, z):
     )  # fmt: skip
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _half_turn(angle2):
     """cos(θ/2) and sin(θ/2)/θ for θ² = ``angle2`` (series below θ = 1e-3)."""
     if angle2 < 1e-6:
@@ -60,7 +60,7 @@ def _half_turn(angle2):
     return math.cos(0.5 * angle), math.sin(0.5 * angle) / angle
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _multiply(w1, x1, y1, z1, w2, x2, y2, z2):
     return (w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
             w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
@@ -68,7 +68,7 @@ def _multiply(w1, x1, y1, z1, w2, x2, y2, z2):
             w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2)  # fmt: skip
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def free_symmetric_top(w, x, y, z, lx, ly, lz, i_t, i_a, dt):
     """The exact torque-free motion of a symmetric top over ``dt``.
 
@@ -76,16 +76,22 @@ def free_symmetric_top(w, x, y, z, lx, ly, lz, i_t, i_a, dt):
     *body* frame. Returns the new orientation (normalised) and body
     momentum: q ← exp(L_world dt/(2 I_t)) ⊗ q ⊗ exp(e_z ψ/2) with
     ψ = L3 (1/I_a − 1/I_t) dt, and L_body ← R_z(−ψ) L_body."""
+    return _free_top(w, x, y, z, lx, ly, lz, 1.0 / i_t, 1.0 / i_a, dt)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _free_top(w, x, y, z, lx, ly, lz, inv_t, inv_a, dt):
+    """:func:`free_symmetric_top` with the reciprocal moments 1/I_t, 1/I_a."""
     m = _matrix(w, x, y, z)
     # the precession about the world momentum: turn vector L_world dt / I_t
-    k = dt / i_t
+    k = dt * inv_t
     rx = (m[0] * lx + m[1] * ly + m[2] * lz) * k
     ry = (m[3] * lx + m[4] * ly + m[5] * lz) * k
     rz = (m[6] * lx + m[7] * ly + m[8] * lz) * k
     cw, s = _half_turn(rx * rx + ry * ry + rz * rz)
     w, x, y, z = _multiply(cw, rx * s, ry * s, rz * s, w, x, y, z)
     # the spin about the body's own axis
-    psi = lz * (1.0 / i_a - 1.0 / i_t) * dt
+    psi = lz * (inv_a - inv_t) * dt
     cw, s = _half_turn(psi * psi)
     w, x, y, z = _multiply(w, x, y, z, cw, 0.0, 0.0, psi * s)
     norm = 1.0 / math.sqrt(w * w + x * x + y * y + z * z)
@@ -95,7 +101,7 @@ def free_symmetric_top(w, x, y, z, lx, ly, lz, i_t, i_a, dt):
             cos_psi * lx + sin_psi * ly, -sin_psi * lx + cos_psi * ly, lz)  # fmt: skip
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def rotate_ovoid(orient, omega, torque, inertia, coef, dt, wx, wy, wz, fixed):
     """One step of every body: damped torque kick of the body-frame angular
     momentum, then the exact free symmetric top (module docstring). Returns
@@ -107,6 +113,8 @@ def rotate_ovoid(orient, omega, torque, inertia, coef, dt, wx, wy, wz, fixed):
         w, x, y, z = orient[i, 0], orient[i, 1], orient[i, 2], orient[i, 3]
         m = _matrix(w, x, y, z)
         i1, i2, i3 = inertia[i, 0], inertia[i, 1], inertia[i, 2]
+        # one reciprocal per moment: the divisions were most of a body's time
+        inv1, inv2, inv3 = 1.0 / i1, 1.0 / i2, 1.0 / i3
         ox, oy, oz = omega[i, 0], omega[i, 1], omega[i, 2]
         # body components (Rᵀ v) of ω and of the mean-field spin
         bx = m[0] * ox + m[3] * oy + m[6] * oz
@@ -131,23 +139,24 @@ def rotate_ovoid(orient, omega, torque, inertia, coef, dt, wx, wy, wz, fixed):
             qz = m[2] * tx + m[5] * ty + m[8] * tz
             eta = coef[i, 5]
             # I_k ω'_k = I_k ω_k + T_k dt − η dt (ω_mid,k − w_k): implicit per axis
-            c = 0.5 * eta * dt / i1
-            nx = fx + ((bx - fx) * (1.0 - c) + qx * dt / i1) / (1.0 + c)
-            c = 0.5 * eta * dt / i2
-            ny = fy + ((by - fy) * (1.0 - c) + qy * dt / i2) / (1.0 + c)
-            c = 0.5 * eta * dt / i3
-            nz = fz + ((bz - fz) * (1.0 - c) + qz * dt / i3) / (1.0 + c)
+            half = 0.5 * eta * dt
+            c = half * inv1
+            nx = fx + ((bx - fx) * (1.0 - c) + qx * dt * inv1) / (1.0 + c)
+            c = half * inv2
+            ny = fy + ((by - fy) * (1.0 - c) + qy * dt * inv2) / (1.0 + c)
+            c = half * inv3
+            nz = fz + ((bz - fz) * (1.0 - c) + qz * dt * inv3) / (1.0 + c)
             mx = 0.5 * (bx + nx) - fx
             my = 0.5 * (by + ny) - fy
             mz = 0.5 * (bz + nz) - fz
             dissipated += eta * (mx * mx + my * my + mz * mz) * dt
         ax, ay, az = 0.5 * (bx + nx), 0.5 * (by + ny), 0.5 * (bz + nz)
         kinetic += 0.5 * (i1 * ax * ax + i2 * ay * ay + i3 * az * az)
-        w, x, y, z, lx, ly, lz = free_symmetric_top(w, x, y, z, i1 * nx, i2 * ny, i3 * nz,
-                                                    i1, i3, dt)  # fmt: skip
+        w, x, y, z, lx, ly, lz = _free_top(w, x, y, z, i1 * nx, i2 * ny, i3 * nz, inv1, inv3,
+                                           dt)  # fmt: skip
         orient[i, 0], orient[i, 1], orient[i, 2], orient[i, 3] = w, x, y, z
         m = _matrix(w, x, y, z)
-        bx, by, bz = lx / i1, ly / i2, lz / i3
+        bx, by, bz = lx * inv1, ly * inv2, lz * inv3
         omega[i, 0] = m[0] * bx + m[1] * by + m[2] * bz
         omega[i, 1] = m[3] * bx + m[4] * by + m[5] * bz
         omega[i, 2] = m[6] * bx + m[7] * by + m[8] * bz
