@@ -394,6 +394,10 @@ class BoundaryPlugin:
     #: whether the boundary has rigid walls (its kernel module then holds
     #: ``wall_planes`` and the core composes the wall stage)
     walls = False
+    #: whether ``boundary_interactions`` reads or changes the particles'
+    #: forces or torques; a threaded kernel then sums the threads' forces
+    #: before it, else inside the integration (one parallel loop fewer)
+    touches_forces = True
 
     def check(self, run) -> None:
         """Raise InputError or PluginError when the scene asks for what this

@@ -639,6 +639,7 @@ class Run:
             geometry_history=self.geometry_history,
             geometry_column=self.geometry_column,
             threads=self.threads,
+            boundary_forces=bool(getattr(self.boundary, "touches_forces", True)),
         )
         self.kernel = compose(plan)
         self.bparams = np.ascontiguousarray(self.boundary.parameters(self), dtype=np.float64)

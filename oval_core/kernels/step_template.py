@@ -99,7 +99,7 @@ from oval_core.kernels.slots import (
 # boundary_interactions, wall_planes, wall_contact, body_forces, cell_rate,
 # pair_contact_history,
 # DIM, HAS_BODY, HAS_WALLS, HAS_REACH, PERSISTENT_HISTORY, BOND_COLUMN,
-# GEOMETRY_HISTORY, GEOMETRY_COLUMN, THREADS
+# GEOMETRY_HISTORY, GEOMETRY_COLUMN, THREADS, BOUNDARY_FORCES
 # --- end of composed imports ---
 
 # IEEE-safe fast-math: allow contraction and reassociation, keep NaN/Inf
@@ -370,6 +370,31 @@ def pair_range(p, c, hcell, lg, mparams, fpar, need_stiff, need_balance, record,
             oversum, ncontact, nslide, max_overlap_ratio, worst)  # fmt: skip
 
 
+@njit(cache=True, fastmath=FAST, inline="always")
+def add_thread_forces(force, torque, work, lo, hi):
+    """Add the force and torque buffers of threads 1, 2, … (in that order)
+    into rows ``lo`` ≤ i < ``hi`` of ``force``/``torque`` and zero them for
+    the next step; thread s wrote only rows ≥ bounds[s] (its i and their
+    partners j > i)."""
+    bounds, fbuf, tbuf = work[0], work[1], work[2]
+    for i in range(max(lo, bounds[1]), hi):
+        for s in range(1, THREADS):
+            if i >= bounds[s]:
+                for d in range(3):
+                    force[i, d] += fbuf[s, i, d]
+                    torque[i, d] += tbuf[s, i, d]
+                    fbuf[s, i, d] = 0.0
+                    tbuf[s, i, d] = 0.0
+
+
+@njit(cache=True, fastmath=FAST, parallel=True)
+def reduce_forces(force, torque, work):
+    """:func:`add_thread_forces` over all particles, in parallel."""
+    n = force.shape[0]
+    for t in prange(THREADS):
+        add_thread_forces(force, torque, work, t * n // THREADS, (t + 1) * n // THREADS)
+
+
 #: columns of the per-thread sums of :func:`pair_contacts_threaded`
 PAIR_SUMS = 19
 
@@ -397,11 +422,13 @@ def pair_contacts_threaded(p, c, cell, mparams, fpar, acc, L, need_stiff, need_b
     to one thread. The buffers are then added to the forces in thread order
     (in parallel over particles, zeroing them for the next step) and the
     sums likewise: the summation order differs from one thread's, so results
-    differ from it by round-off only.
+    differ from it by round-off only. Thread 0 adds into ``p.force`` and
+    ``p.torque`` themselves; the other threads' buffers are added by
+    :func:`add_thread_forces`, after this stage (:func:`reduce_forces`) or,
+    when nothing reads the forces before the integration, inside it.
     """
     bounds, fbuf, tbuf, sbuf, sums, _ = work
     force, torque, stiff = p.force, p.torque, cell.stiff
-    n = p.pos.shape[0]
     H = matmul3(cell.F, cell.H0)
     hcell = (H[0, 0], H[0, 1], H[0, 2], H[1, 0], H[1, 1], H[1, 2], H[2, 0], H[2, 1], H[2, 2])
     lg = (L[0, 0], L[0, 1], L[0, 2], L[1, 0], L[1, 1], L[1, 2], L[2, 0], L[2, 1], L[2, 2])
@@ -417,19 +444,6 @@ def pair_contacts_threaded(p, c, cell, mparams, fpar, acc, L, need_stiff, need_b
             bounds[t], bounds[t + 1], own_force, own_torque, own_stiff,
         )  # fmt: skip
         store_row(sums[t], part)
-    # the other threads' buffers into the forces in thread order, over particles
-    # in parallel; thread s wrote rows ≥ bounds[s] only (its i and their j > i)
-    first = bounds[1]
-    rest = n - first
-    for t in prange(THREADS):
-        for i in range(first + t * rest // THREADS, first + (t + 1) * rest // THREADS):
-            for s in range(1, THREADS):
-                if i >= bounds[s]:
-                    for d in range(3):
-                        force[i, d] += fbuf[s, i, d]
-                        torque[i, d] += tbuf[s, i, d]
-                        fbuf[s, i, d] = 0.0
-                        tbuf[s, i, d] = 0.0
     total = np.zeros(PAIR_SUMS)
     worst = -1
     max_overlap_ratio = 0.0
@@ -702,14 +716,14 @@ def deform_cell(cell, ctl, acc, dt, volume, work_stress):
 
 
 @njit(cache=True, fastmath=FAST)
-def integrate(p, fpar, ipar, acc, affine, L, record, work):
+def integrate(p, fpar, ipar, acc, affine, L, record, work, pending):
     """Stage 5, integration: leapfrog translation with body damping relative
     to the mean field (implicit at the mid-step velocity; coefficients per
     particle), positions by the cell's affine map plus the fluctuation, then
     the shape's rotation integrator.
 
     Returns (status, kinetic energy, body damping force sum, largest move²).
-    One thread (``work`` is unused; see :func:`integrate_threaded`).
+    One thread (``work`` and ``pending`` are unused; see :func:`integrate_threaded`).
     """
     dt = fpar[F_DT]
     krotat = ipar[I_KROTAT]
@@ -775,11 +789,13 @@ def translate_range(p, dt, fix_move, affine, record, lo, hi):
 
 
 @njit(cache=True, fastmath=FAST, parallel=True)
-def integrate_threaded(p, fpar, ipar, acc, affine, L, record, work):
+def integrate_threaded(p, fpar, ipar, acc, affine, L, record, work, pending):
     """:func:`integrate` on THREADS threads: thread t moves the particles of
     its t-th of the range (translation, then the shape's rotation integrator
     on its slice of the arrays) and keeps its sums in row t of ``isums``;
-    the sums are added in thread order (the same bits for a given THREADS)."""
+    the sums are added in thread order (the same bits for a given THREADS).
+    With ``pending`` the pair stage's thread buffers are first added into
+    the forces of those particles (one parallel loop fewer per step)."""
     isums = work[5]
     dt = fpar[F_DT]
     krotat = ipar[I_KROTAT]
@@ -792,6 +808,8 @@ def integrate_threaded(p, fpar, ipar, acc, affine, L, record, work):
     for t in prange(THREADS):
         lo = t * n // THREADS
         hi = (t + 1) * n // THREADS
+        if pending:
+            add_thread_forces(p.force, p.torque, work, lo, hi)
         moved = translate_range(p, dt, fix_move, affine, record, lo, hi)
         row = isums[t]
         row[0], row[1], row[2] = moved[0], moved[1], moved[2]
@@ -820,14 +838,21 @@ def integrate_threaded(p, fpar, ipar, acc, affine, L, record, work):
     return DONE, kin + kinetic, damp_force, max_move2
 
 
+@njit(cache=True)
+def no_reduction(force, torque, work):
+    """One thread: no buffers to add."""
+
+
 #: the stages that differ with the thread count: one thread runs the plain
 #: loops (no parallel code is compiled), more run the threaded ones
 if THREADS > 1:
     pair_stage = pair_contacts_threaded
     integrate_stage = integrate_threaded
+    reduce_stage = reduce_forces
 else:
     pair_stage = pair_contacts
     integrate_stage = integrate
+    reduce_stage = no_reduction
 
 
 @njit(cache=True)
@@ -916,6 +941,11 @@ def step(state, deform, move, record, work):
         p, state.contacts, cell, state.mparams, fpar, acc, L, need_stiff, need_balance, record,
         work,
     )  # fmt: skip
+    # with threads: the other threads' forces join now, or, when nothing reads
+    # the forces before the integration, inside it
+    pending = THREADS > 1 and move and not need_balance and not BOUNDARY_FORCES
+    if THREADS > 1 and not pending:
+        reduce_stage(p.force, p.torque, work)
     acc[A_NBOUNDARY] = boundary_interactions(p, cell, state.bparams, dt, record)
     if HAS_WALLS:
         acc[A_NBOUNDARY] += wall_contacts(
@@ -929,6 +959,8 @@ def step(state, deform, move, record, work):
         cell.stress, cell.stiff, cell.F, cell.H0, acc, need_stiff, move, work_stress
     )
     if ratio > fpar[F_MAXOVERLAP]:
+        if pending:
+            reduce_stage(p.force, p.torque, work)
         ipar[I_BAD] = worst
         return OVERLAP
     fmean = balance(p.force, p.torque, acc, fpar[F_RMEAN], fsum) if need_balance else 0.0
@@ -940,7 +972,7 @@ def step(state, deform, move, record, work):
     else:
         affine, F_next = np.eye(3), cell.F.copy()
     status, kin, damp_force, max_move2 = integrate_stage(
-        p, fpar, ipar, acc, affine, L, record, work
+        p, fpar, ipar, acc, affine, L, record, work, pending
     )
     if status != DONE:
         return status

@@ -16,6 +16,7 @@ IFLEXC_PLUGINS = {1: "tight_fitting", 2: "tight_fitting", 3: "tight_fitting",
 class Periodic(BoundaryPlugin):
     name = "periodic"
     kernel_module = "oval_plugins.boundary_periodic.kernels"
+    touches_forces = False  # boundary_interactions does nothing
 
     def check(self, run) -> None:
         scene = run.scene
