@@ -24,6 +24,12 @@ platens (``icontr`` of that component 1); the boundary work V σ:L is then
 exactly the constrained particles' work, and the energy balance closes as
 with periodic sides. Each set's own stress, its net contact force over the
 cell's face area, is an output column (``platen<k>_stress``).
+
+Restarts: a C-file holds the platen particles (the assembly's last) and,
+through ``restart_arrays``, the sets (``bparams``); a restarted or resumed
+run rebuilds the sets from them and reads no platen file. Random start
+velocities (``rmsvel``) leave the held components at rest
+(``held_components``).
 """
 
 from __future__ import annotations

@@ -725,8 +725,9 @@ def test_oval_convert_carries_the_platen_files_both_ways(tmp_path, monkeypatch):
                        "--platen", "../Ptop"]  # fmt: skip
     result = runner.invoke(main, [*command[1:], "--out", "legacy"])
     assert result.exit_code == 0, result.output
+    written = (("toml", "BRunColumn"), ("back/legacy", "BRunBack"))
     records = [(tmp_path / folder / name).read_text().splitlines()[1:]
-               for folder, name in (("toml", "BRunColumn"), ("back/legacy", "BRunBack"))]  # fmt: skip
+               for folder, name in written]  # fmt: skip
     monkeypatch.chdir(tmp_path)
     result = runner.invoke(main, ["run", "RunColumn", "Dcolumn", "--platen", "Pbottom",
                                   "--platen", "Ptop", "--out", "direct"])  # fmt: skip
@@ -751,3 +752,24 @@ def test_oval_convert_checks_the_platen_files(tmp_path, monkeypatch):
     result = runner.invoke(main, ["convert", "RunColumn", "Dcolumn", "-o", "c.toml"])
     assert result.exit_code == 0 and "no --platen FILE was given" in result.output
     assert KEY not in (tmp_path / "c.toml").read_text()
+
+
+def test_a_toml_platen_scene_resumes_bit_for_bit(tmp_path, monkeypatch):
+    from oval_core.cli import load_scene, main, resume_scene
+    from oval_core.run import Run
+
+    monkeypatch.chdir(tmp_path)
+    _legacy_column(tmp_path, two_segments())
+    result = CliRunner().invoke(main, ["convert", "RunColumn", "Dcolumn", "-o", "column.toml",
+                                       "--platen", "Pbottom", "--platen", "Ptop"])  # fmt: skip
+    assert result.exit_code == 0, result.output
+    whole = Run(load_scene("column.toml", None), out_dir=tmp_path / "whole")
+    whole.run()
+    first = Run(load_scene("column.toml", None), out_dir=tmp_path / "stopped")
+    first.registry.manager.register(Stop(at=16))
+    assert first.run()["stopped"].startswith("interrupted") and first.istep == 2
+    again = Run(*resume_scene("stopped"))
+    assert again.run()["stopped"] is None
+    a, b = whole_state(whole), whole_state(again)
+    for name in a:
+        assert np.array_equal(a[name], b[name]), name
