@@ -87,6 +87,9 @@ SWEEP_TOL = 1e-14  # a Newton step below this (radians) has converged
 # is 1e-6–1e-5 rad from the new normal: one sweep)
 SWEEP_DONE = 1e-5
 MAX_STEP = 0.5  # radians: the longest Newton step on the sphere
+# a Newton step below this (radians) is taken as the last without a line search
+# (f there from its quadratic model, exact to ~1e-21)
+LAST_STEP = 1e-7
 
 # pieces
 CAP_UP = 1
@@ -256,6 +259,15 @@ def torus_torus(nx, ny, nz, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, xi, xj, fl
             step2 = MAX_STEP * MAX_STEP
         if step2 < SWEEP_TOL * SWEEP_TOL:
             return nx, ny, nz, value, sweep, True, ci, cj, si, sj
+        if step2 < LAST_STEP * LAST_STEP and h11 > 0.0 and det > 1e-300:
+            # a Newton step this short is the last (below SWEEP_DONE) and lands
+            # within ~|v|² of the minimum, where f = f(n) + ½ g·v to O(|v|³):
+            # taken without evaluating f there (n·a, s are left to the caller)
+            inv = 1.0 - step2 * (0.5 - 0.375 * step2)
+            tx = (nx + v1 * e1x + v2 * e2x) * inv
+            ty = (ny + v1 * e1y + v2 * e2y) * inv
+            tz = (nz + v1 * e1z + v2 * e2z) * inv
+            return tx, ty, tz, value + 0.5 * (g1 * v1 + g2 * v2), sweep, True, 0.0, 0.0, 0.0, 0.0
         for _ in range(30):
             # n + v1 e1 + v2 e2 has length √(1 + |v|²): (n, e1, e2) is orthonormal;
             # below |v|² = 1e-6 the series of 1/√(1 + x) is exact to round-off
