@@ -20,6 +20,10 @@ from numba import njit
 
 from oval_core.kernels.mat3 import inverse3, matmul3
 
+# the branch to j's image k is d + H·k, as on periodic sides (a direction a
+# platen bounds has no images: the search gives k = 0 there)
+from oval_plugins.boundary_periodic.kernels import branch_vector  # noqa: F401
+
 B_NSET = 0
 B_HEADER = 1
 S_START = 0
@@ -29,19 +33,6 @@ S_ITHFIX = 5  # 3 values
 S_IDIREC = 8
 S_FORCE = 9  # 3 values, written by the stage
 SET_SIZE = 12
-
-
-@njit(cache=True, inline="always")
-def branch_vector(dx, dy, dz, kx, ky, kz, hcell, dim):
-    """Branch from the centre of i to the centre of j's image k: d + H·k (a
-    direction a platen bounds has no images: the search gives k = 0 there)."""
-    bx = dx + hcell[0] * kx + hcell[1] * ky
-    by = dy + hcell[3] * kx + hcell[4] * ky
-    if dim == 3:
-        bx += hcell[2] * kz
-        by += hcell[5] * kz
-        return bx, by, dz + hcell[6] * kx + hcell[7] * ky + hcell[8] * kz
-    return bx, by, 0.0
 
 
 @njit(cache=True)
