@@ -73,6 +73,36 @@ def test_one_and_two_threads_agree_to_round_off(startfile, lateral):
     assert_round_off(one, two)
 
 
+def test_rigid_walls_one_and_two_threads_agree(tmp_path):
+    """A walled run (WallBiaxial on 1000 disks, shortened: 200 steps of
+    platens coming in, 200 holding both stresses): the threads' forces are
+    summed before the boundary and the wall stage, which stay serial."""
+    from oval_core.formats.legacy import scene_from_legacy
+    from oval_core.formats.runfile import read_runfile, write_runfile
+
+    params, segments = read_runfile(SAMPLES / "runfiles" / "WallBiaxial")
+    params.iend = 0
+    first, second = segments[0], segments[1]
+    first.igoal, first.finalv, first.ipts, first.idump = 70, 200.0, 50, 0
+    second.finalv, second.ipts, second.idump = 200.0, 50, 0
+    write_runfile(tmp_path / "Walls", params, [first, second])
+    states = []
+    for threads in (1, 2):
+        scene = scene_from_legacy(tmp_path / "Walls", SAMPLES / "startfiles" / "Dcircles_1000")
+        run = Run(scene, out_dir=tmp_path / f"t{threads}", threads=threads)
+        run.run()
+        states.append({"pos": run.pos.copy(), "vel": run.vel.copy(), "omega": run.omega.copy(),
+                       "orient": run.orient.copy(), "force": run.force.copy(),
+                       "stress": run.stress.copy(), "F": run.F.copy(), "acc": run.acc.copy(),
+                       "contacts": int(run.n_contacts)})  # fmt: skip
+        wall_force = run.walls.force.copy()
+        if threads == 1:
+            walls_one = wall_force
+    assert np.abs(walls_one).max() > 0.0 and run.threads == 2
+    assert_round_off(states[0], states[1])
+    assert np.abs(wall_force - walls_one).max() <= 1e-9 * np.abs(walls_one).max()
+
+
 def test_a_thread_count_gives_the_same_bits_every_run():
     first = final_state("Dcircles_1000", 2)
     second = final_state("Dcircles_1000", 2)
