@@ -204,6 +204,114 @@ def _framework(n, i, j, shift):
     return alive, excluded
 
 
+def _walled_framework(n, i, j, wall_particle, wall_node, corners):
+    """The framework of a run with rigid walls (docs/micro.md), as :func:`_framework`.
+
+    The walls are nodes ``n..n+w-1`` of the pruning graph, joined to each
+    other by ``corners`` (pairs of wall nodes, the box's corners when every
+    face is walled); ``wall_particle``, ``wall_node`` give the particle–wall
+    contacts. The framework is the connected piece that holds every wall;
+    pendants (particles with fewer than two contacts, walls counted) and
+    peninsulas (blocks that hang on by one particle and touch no wall) go,
+    repeatedly. Returns (mask over the contacts, mask over the wall
+    contacts, ``excluded`` per particle).
+    """
+    m, c = i.size, wall_particle.size
+    corners = np.asarray(corners, dtype=np.int64).reshape(-1, 2)
+    a = np.concatenate([i, wall_particle, corners[:, 0]])
+    b = np.concatenate([j, wall_node, corners[:, 1]])
+    nodes = n + int(max(wall_node.max(initial=-1), corners.max(initial=-1)) - n + 1)
+    shift = np.zeros((a.size, 2), dtype=np.int64)
+    excluded = np.full(n, ISLAND, dtype=np.int8)
+    none = (np.zeros(m, dtype=bool), np.zeros(c, dtype=bool), excluded)
+    if c == 0:
+        return none
+    component, _ = _components(nodes, a, b, shift, np.arange(a.size))
+    walls = component[n:]
+    if np.any(walls < 0) or np.any(walls != walls[0]):  # the walls are not joined
+        return none
+    in_main = component == walls[0]
+    alive = in_main[a].copy()
+    excluded[in_main[:n]] = IN_GRAPH
+    particle = np.arange(nodes) < n
+    while True:
+        while True:  # pendants
+            degree = np.bincount(a[alive], minlength=nodes) + np.bincount(b[alive], minlength=nodes)
+            leaves = particle & (degree < 2)
+            leaves[:n] &= excluded == IN_GRAPH
+            if not leaves.any():
+                break
+            excluded[leaves[:n]] = PENDANT
+            alive &= ~(leaves[a] | leaves[b])
+        # peninsulas: leaf blocks without a wall, all at once, then again
+        blocks, _ = _blocks(nodes, a, b, shift, np.flatnonzero(alive))
+        members = [np.unique(np.concatenate([a[k], b[k]])) for k in blocks]
+        count = np.zeros(nodes, dtype=np.int64)
+        for vertices in members:
+            count[vertices] += 1
+        flat = [
+            k
+            for k, vertices in enumerate(members)
+            if np.all(vertices < n) and np.count_nonzero(count[vertices] >= 2) <= 1
+        ]
+        if not flat or len(blocks) <= 1:
+            break
+        for k in flat:
+            alive[blocks[k]] = False
+            count[members[k]] -= 1
+            excluded[members[k][count[members[k]] == 0]] = PENINSULA
+    degree = np.bincount(a[alive], minlength=nodes) + np.bincount(b[alive], minlength=nodes)
+    if np.any(degree[n:] == 0):  # a wall lost all its contacts
+        return none
+    return alive[:m], alive[m : m + c], excluded
+
+
+def _wall_geometry(n, points, wall, planes, names, cell, alive):
+    """Vertices and edges of the walls: one vertex at each kept wall contact's
+    point, the box's corners when every face is walled, and along each wall an
+    edge between consecutive vertices (the last to the first across the
+    periodic boundary where the wall wraps).
+
+    Returns (vertex points (W, 2), contact edges' wall vertex (c_alive,),
+    segment ends (s, 2) and branch vectors (s, 2)); vertices are numbered
+    from ``n``.
+    """
+    kept = np.flatnonzero(alive)
+    vertex = points[kept, :2].copy()
+    axis = np.array([int(name[1]) - 1 for name in names])
+    normal = planes[:, 3:5]
+    origin = planes[:, :2]
+    boxed = len(set(axis.tolist())) == 2
+    corner_of = {}
+    if boxed:  # a corner where each wall of one axis meets each of the other
+        extra = []
+        for p in np.flatnonzero(axis == 0).tolist():
+            for q in np.flatnonzero(axis == 1).tolist():
+                matrix = np.array([normal[p], normal[q]])
+                rhs = np.array([normal[p] @ origin[p], normal[q] @ origin[q]])
+                corner_of[(p, q)] = corner_of[(q, p)] = vertex.shape[0] + len(extra)
+                extra.append(np.linalg.solve(matrix, rhs))
+        vertex = np.vstack([vertex, np.array(extra)])
+    ends, branch = [], []
+    for k in range(len(names)):
+        along = np.array([-normal[k, 1], normal[k, 0]])
+        mine = np.flatnonzero(wall[kept] == k).tolist()
+        if boxed:
+            mine += [v for (p, q), v in corner_of.items() if p == k]
+        s = (vertex[mine] - origin[k]) @ along
+        order = [mine[t] for t in np.argsort(s, kind="stable")]
+        for u, w in zip(order[:-1], order[1:], strict=True):
+            ends.append((u, w))
+            branch.append(vertex[w] - vertex[u])
+        if not boxed and order:  # the wall wraps: close it across the boundary
+            period = np.asarray(cell, dtype=np.float64)[:2, 1 - axis[k]]
+            period = period if period @ along > 0 else -period
+            ends.append((order[-1], order[0]))
+            branch.append(vertex[order[0]] + period - vertex[order[-1]])
+    ends = np.array(ends, dtype=np.int64).reshape(-1, 2) + n
+    return vertex, n + np.arange(kept.size), ends, np.array(branch).reshape(-1, 2)
+
+
 @dataclass
 class Graph:
     """The 2D particle graph on the torus with its DCEL (manual §10.6.3, §20.2).
@@ -218,6 +326,16 @@ class Graph:
     particle is not a vertex (:data:`EXCLUDED_NAMES`). Faces are numbered by
     sweeping the vertices in particle order, each clockwise from its ``hv``
     (the numbering of the manual's Table 4).
+
+    With rigid walls (docs/micro.md) the graph also has wall vertices,
+    numbered ``n..n+W−1`` (``wall_points`` (W, 2) where they are: the wall
+    contacts' points, then the box's corners), and after the ``rows.size``
+    contact edges come the wall edges: ``wall_rows`` gives each its row in
+    the walls' contact table (the Fw-file's line, 0-based), particle →
+    wall vertex, or −1 for an edge along a wall between consecutive wall
+    vertices. ``wall_particle``, ``wall_index`` (c,) are that table's
+    particle and wall of every wall contact (kept or not). The faces beyond
+    the walls are no faces: their half-edges have face −1.
 
     Half-edges: ``2e`` runs v1→v2 and has face ``f1`` on its left; ``2e+1``
     runs v2→v1 with ``f2`` on its left. A face is walked counter-clockwise:
@@ -239,6 +357,10 @@ class Graph:
     excluded: np.ndarray
     cell: np.ndarray | None = None
     solid_area: np.ndarray | None = None
+    wall_rows: np.ndarray | None = None
+    wall_points: np.ndarray | None = None
+    wall_particle: np.ndarray | None = None
+    wall_index: np.ndarray | None = None
     _cw: np.ndarray | None = field(default=None, repr=False)
     _next: np.ndarray | None = field(default=None, repr=False)
     _face: np.ndarray | None = field(default=None, repr=False)
@@ -250,24 +372,36 @@ class Graph:
         return int(np.count_nonzero(self.hv >= 0))
 
     @property
+    def n_wall_vertices(self) -> int:
+        return 0 if self.wall_points is None else int(len(self.wall_points))
+
+    @property
     def n_edges(self) -> int:
-        return int(self.rows.size)
+        return int(self.v1.size)
+
+    @property
+    def n_wall_rows(self) -> int:
+        """Wall contacts (the Fw-file's lines), kept in the graph or not."""
+        return 0 if self.wall_particle is None else int(self.wall_particle.size)
 
     @property
     def n_faces(self) -> int:
         return int(self.hf.size)
 
     def euler_characteristic(self) -> int:
-        """V − E + F; 0 for a graph that divides the torus into disks (void cells)."""
-        return self.n_vertices - self.n_edges + self.n_faces
+        """V − E + F, wall vertices counted; 0 for a graph that divides the
+        torus (or, walled two ways, the strip between the walls) into disks,
+        1 for a box walled on every face."""
+        return self.n_vertices + self.n_wall_vertices - self.n_edges + self.n_faces
 
     def vertices(self) -> np.ndarray:
         """The particles that are vertices, ascending."""
         return np.flatnonzero(self.hv >= 0)
 
     def degree(self) -> np.ndarray:
-        """(n,) number of graph edges at each particle."""
-        return np.bincount(self.v1, minlength=self.n) + np.bincount(self.v2, minlength=self.n)
+        """(n,) number of graph edges at each particle (wall edges included)."""
+        count = np.bincount(self.v1, minlength=self.n) + np.bincount(self.v2, minlength=self.n)
+        return count[: self.n]
 
     # ---- half-edges
     def origin(self, h) -> np.ndarray:
@@ -397,30 +531,47 @@ class Graph:
         return (float(np.sum(self.face_areas())) - solid) / solid
 
     # ---- file forms
+    def file_rows(self) -> np.ndarray:
+        """(E,) each edge's Fc row, 0-based: the contact-table rows, then (with
+        walls) ``n_rows`` + the wall contact's row; −1 for an edge along a wall."""
+        if self.wall_rows is None or self.wall_rows.size == 0:
+            return self.rows
+        wall = np.where(self.wall_rows >= 0, self.n_rows + self.wall_rows, -1)
+        return np.concatenate([self.rows, wall]).astype(np.int64)
+
     def dcel(self, table_i: np.ndarray, table_j: np.ndarray) -> np.ndarray:
-        """(n_rows, 6) V1 V2 F1 F2 P1 P2 per contact-table row, 1-based as in an Fc-file.
+        """(n_rows + n_wall_rows, 6) V1 V2 F1 F2 P1 P2 per Fc row, 1-based as in an Fc-file.
 
         P1/P2 are row numbers; F1, F2, P1, P2 are 0 for a contact that is not
-        an edge of the graph (islands, pendants, peninsulas).
+        an edge of the graph (islands, pendants, peninsulas). With walls, a
+        row per wall contact follows the contacts: V1 the particle, V2 = −k
+        for the k-th wall (1-based, Fw's order of walls), F2 0 for the face
+        beyond the wall, P2 0 (the edges along a wall have no rows).
         """
-        out = np.zeros((self.n_rows, 6), dtype=np.int64)
-        out[:, 0] = np.asarray(table_i) + 1
-        out[:, 1] = np.asarray(table_j) + 1
-        out[self.rows, 2] = self.f1 + 1
-        out[self.rows, 3] = self.f2 + 1
-        out[self.rows, 4] = self.rows[self.p1] + 1
-        out[self.rows, 5] = self.rows[self.p2] + 1
+        out = np.zeros((self.n_rows + self.n_wall_rows, 6), dtype=np.int64)
+        out[: self.n_rows, 0] = np.asarray(table_i) + 1
+        out[: self.n_rows, 1] = np.asarray(table_j) + 1
+        if self.n_wall_rows:
+            out[self.n_rows :, 0] = self.wall_particle + 1
+            out[self.n_rows :, 1] = -(self.wall_index + 1)
+        rows = self.file_rows()
+        edge = np.flatnonzero(rows >= 0)
+        # a face −1 (beyond a wall) and a row −1 (an edge along a wall) print as 0
+        out[rows[edge], 2] = self.f1[edge] + 1
+        out[rows[edge], 3] = self.f2[edge] + 1
+        out[rows[edge], 4] = np.where(rows[self.p1[edge]] >= 0, rows[self.p1[edge]] + 1, 0)
+        out[rows[edge], 5] = np.where(rows[self.p2[edge]] >= 0, rows[self.p2[edge]] + 1, 0)
         return out
 
     def hv_rows(self) -> np.ndarray:
-        """(n,) the Fb-file's ``hv``: 1-based contact row, 0 for a particle not in the graph."""
-        if self.rows.size == 0:  # no framework wraps the cell (walls, a loose gas)
+        """(n,) the Fb-file's ``hv``: 1-based Fc row, 0 for a particle not in the graph."""
+        if self.n_edges == 0:  # no framework (a loose gas, walls not yet joined)
             return np.zeros(self.hv.shape, dtype=np.int64)
-        return np.where(self.hv >= 0, self.rows[np.maximum(self.hv, 0)] + 1, 0)
+        return np.where(self.hv >= 0, self.file_rows()[np.maximum(self.hv, 0)] + 1, 0)
 
     def hf_rows(self) -> np.ndarray:
-        """(F,) the Fd-file's pointers: 1-based contact row of one edge of each face."""
-        return self.rows[self.hf] + 1
+        """(F,) the Fd-file's pointers: 1-based Fc row of one edge of each face."""
+        return self.file_rows()[self.hf] + 1
 
     def to_arrays(self) -> dict:
         names = ("rows", "v1", "v2", "branch", "f1", "f2", "p1", "p2", "hv", "hf", "excluded")
@@ -431,6 +582,9 @@ class Graph:
             arrays["cell"] = self.cell
         if self.solid_area is not None:
             arrays["solid_area"] = self.solid_area
+        for name in _WALL_ARRAYS:  # walled runs only: a periodic run's group is OVAL's
+            if getattr(self, name) is not None and self.n_wall_rows:
+                arrays[name] = getattr(self, name)
         return arrays
 
     @classmethod
@@ -443,8 +597,12 @@ class Graph:
             n_rows=int(arrays["n_rows"]),
             cell=arrays.get("cell"),
             solid_area=arrays.get("solid_area"),
+            **{name: np.asarray(arrays[name]) for name in _WALL_ARRAYS if name in arrays},
             **kwargs,
         )
+
+
+_WALL_ARRAYS = ("wall_rows", "wall_points", "wall_particle", "wall_index")
 
 
 def _empty_graph(n, n_rows, excluded, cell, solid_area) -> Graph:
@@ -460,6 +618,7 @@ def particle_graph(
     *,
     cell: np.ndarray | None = None,
     solid_area: np.ndarray | None = None,
+    walls: dict | None = None,
 ) -> Graph:
     """The 2D particle graph of the load-bearing framework, with its DCEL.
 
@@ -476,6 +635,16 @@ def particle_graph(
     the rest still wraps both ways. What remains divides the torus into
     disks, the void cells, so V − E + F = 0. With no wrapping cluster the
     graph is empty.
+
+    With rigid walls (``walls``: the boundary's ``wall_snapshot``, taken
+    from the run when it has walls) the walls close the cell instead: each
+    wall contact is an edge to a wall vertex at the contact point, and the
+    wall vertices along a wall are joined (across the periodic boundary
+    where the wall wraps; at the box's corners where every face is walled).
+    The framework is the piece joined to every wall (pendants and
+    peninsulas that touch no wall left out); the faces are the void cells
+    between the walls, and the faces beyond them are dropped: V − E + F = 0
+    between two walls, 1 in a box.
     """
     if hasattr(source, "cflag"):
         run = source
@@ -485,6 +654,10 @@ def particle_graph(
         n = run.n
         cell = run.cell_matrix() if cell is None else cell
         solid_area = run.shape_data.volume if solid_area is None else solid_area
+        present = getattr(run, "walls", None)
+        if (walls is None and present is not None and present.plane.shape[0]
+                and hasattr(run.boundary, "wall_snapshot")):  # fmt: skip
+            walls = run.boundary.wall_snapshot(run)
     else:
         table = source
         if n is None:
@@ -494,12 +667,24 @@ def particle_graph(
     shift = np.asarray(table["shift"], dtype=np.int64)
     branch_all = np.asarray(table["branch"], dtype=np.float64)
     n_rows = int(i.size)
-    alive, excluded = _framework(n, i, j, shift)
-    rows = np.flatnonzero(alive)
-    if rows.size == 0:
-        return _empty_graph(n, n_rows, excluded, cell, solid_area)
-    v1, v2, branch = i[rows], j[rows], branch_all[rows]
-    E = rows.size
+    wall_arrays = {}
+    if walls is not None and np.asarray(walls["plane"]).shape[0]:
+        v1, v2, branch, rows, excluded, wall_arrays = _walled_edges(
+            n, i, j, branch_all, walls, cell, _pos_of(source, table)
+        )
+        if v1.size == 0:
+            graph = _empty_graph(n, n_rows, excluded, cell, solid_area)
+            graph.wall_particle, graph.wall_index = (wall_arrays["wall_particle"],
+                                                     wall_arrays["wall_index"])  # fmt: skip
+            return graph
+    else:
+        alive, excluded = _framework(n, i, j, shift)
+        rows = np.flatnonzero(alive)
+        if rows.size == 0:
+            return _empty_graph(n, n_rows, excluded, cell, solid_area)
+        v1, v2, branch = i[rows], j[rows], branch_all[rows]
+    E = v1.size
+    vertices = n + (len(wall_arrays["wall_points"]) if wall_arrays else 0)
 
     # rotation system: the out-going half-edges of each vertex by angle
     origin = np.empty(2 * E, dtype=np.int64)
@@ -516,10 +701,11 @@ def particle_graph(
     cw[order] = order[previous]
     p1, p2 = cw[0::2] // 2, cw[1::2] // 2
 
-    hv = np.full(n, -1, dtype=np.int64)
+    hv = np.full(vertices, -1, dtype=np.int64)
     for e in range(E - 1, -1, -1):
         hv[v1[e]] = e
         hv[v2[e]] = e
+    hv = hv[:n]
 
     # faces: sweep the vertices in order, each clockwise from hv; every new
     # sector starts a face, which is walked whole (manual Table 4's numbering)
@@ -534,7 +720,8 @@ def particle_graph(
             g = h ^ 1
             if face[g] < 0:
                 f = len(heads)
-                heads.append(g // 2)
+                # the face's edge at a particle (g may come from a wall vertex)
+                heads.append(g // 2 if v1[g // 2] < n and v2[g // 2] < n else nxt[g] // 2)
                 k = g
                 while face[k] < 0:
                     face[k] = f
@@ -545,4 +732,44 @@ def particle_graph(
     return Graph(n=n, n_rows=n_rows, rows=rows, v1=v1, v2=v2, branch=branch,
                  f1=face[0::2].copy(), f2=face[1::2].copy(), p1=p1, p2=p2, hv=hv,
                  hf=np.array(heads, dtype=np.int64), excluded=excluded, cell=cell,
-                 solid_area=solid_area, _cw=cw)  # fmt: skip
+                 solid_area=solid_area, _cw=cw, **wall_arrays)  # fmt: skip
+
+
+def _pos_of(source, table) -> np.ndarray:
+    """Particle centres: the run's, or from a table's contact points and arms."""
+    if hasattr(source, "pos"):
+        return np.asarray(source.pos, dtype=np.float64)
+    raise ValueError("a walled particle graph needs the run (the wall contacts' points)")
+
+
+def _walled_edges(n, i, j, branch_all, walls, cell, pos):
+    """Edges of the walled graph: the framework's contacts, then each kept wall
+    contact (particle → its wall vertex), then the edges along the walls."""
+    table = walls["contacts"]
+    names = walls["attrs"]["names"].split(",")
+    planes = np.asarray(walls["plane"], dtype=np.float64)
+    wall_particle = np.asarray(table["particle"], dtype=np.int64)
+    wall_index = np.asarray(table["wall"], dtype=np.int64)
+    axis = [int(name[1]) - 1 for name in names]
+    corners = [(n + p, n + q) for p in range(len(names)) for q in range(len(names))
+               if axis[p] == 0 and axis[q] == 1]  # fmt: skip
+    alive, wall_alive, excluded = _walled_framework(n, i, j, wall_particle, n + wall_index,
+                                                    corners)  # fmt: skip
+    rows = np.flatnonzero(alive)
+    arrays = {"wall_particle": wall_particle, "wall_index": wall_index}
+    if not wall_alive.any():
+        none = np.zeros(0, dtype=np.int64)
+        return none, none, np.zeros((0, 3)), none, excluded, arrays
+    points = pos[wall_particle, :2] + np.asarray(table["arm"], dtype=np.float64)[:, :2]
+    vertex, contact_vertex, ends, along = _wall_geometry(n, points, wall_index, planes, names,
+                                                         cell, wall_alive)  # fmt: skip
+    kept = np.flatnonzero(wall_alive)
+    v1 = np.concatenate([i[rows], wall_particle[kept], ends[:, 0]])
+    v2 = np.concatenate([j[rows], contact_vertex, ends[:, 1]])
+    branch = np.zeros((v1.size, 3))
+    branch[: rows.size] = branch_all[rows]
+    branch[rows.size : rows.size + kept.size, :2] = points[kept] - pos[wall_particle[kept], :2]
+    branch[rows.size + kept.size :, :2] = along
+    arrays["wall_rows"] = np.concatenate([kept, np.full(len(ends), -1)]).astype(np.int64)
+    arrays["wall_points"] = vertex
+    return v1, v2, branch, rows, excluded, arrays

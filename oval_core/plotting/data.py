@@ -485,13 +485,16 @@ class Cells:
 def void_cells(state: State) -> Cells:
     g = state.graph
     walks, corners = [], []
-    first = np.zeros(g.n_faces, dtype=np.int64)
-    area = np.zeros(g.n_faces)
-    centroid = np.zeros((g.n_faces, 2))
-    for f, walk in enumerate(g.faces()):
-        h = np.asarray(walk, dtype=np.int64)
+    # with rigid walls, only the cells away from them: a wall edge has no
+    # contact row, so no relative movement in the G-file (docs/micro.md)
+    faces = [(f, np.asarray(walk, dtype=np.int64)) for f, walk in enumerate(g.faces())]
+    faces = [(f, h) for f, h in faces if np.all(h // 2 < np.asarray(g.rows).size)]
+    first = np.zeros(len(faces), dtype=np.int64)
+    area = np.zeros(len(faces))
+    centroid = np.zeros((len(faces), 2))
+    for f, (face, h) in enumerate(faces):
         origin = int(g.origin(h[:1])[0])
-        poly = g.face_polygon(f, start=state.pos[origin])
+        poly = g.face_polygon(face, start=state.pos[origin])
         walks.append(h)
         corners.append(poly)
         first[f] = origin

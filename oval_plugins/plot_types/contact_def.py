@@ -31,7 +31,8 @@ def dual_vectors(cells) -> np.ndarray:
         forward = walk % 2 == 0
         d1[walk[forward] // 2] = rel[forward]
         d2[walk[~forward] // 2] = rel[~forward]
-    return d1 - d2 - c.branch[np.asarray(g.rows)]
+    rows = np.asarray(g.rows)  # the contact edges (with walls, the wall edges follow them)
+    return (d1 - d2)[: rows.size] - c.branch[rows]
 
 
 class ContactDeformation(PlotType):

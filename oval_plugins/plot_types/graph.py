@@ -2,7 +2,9 @@
 
 Vertices are the centres of the particles of the load-bearing framework,
 edges their contacts (branch vectors); islands, pendants and peninsulas
-are left out (docs/micro.md). Their outlines are drawn faintly.
+are left out (docs/micro.md). Their outlines are drawn faintly. With
+rigid walls the edges to the walls' contact points and along the walls
+close the cells at the walls.
 """
 
 from __future__ import annotations
@@ -28,6 +30,11 @@ class ParticleGraph(PlotType):
         edges = canvas.layer("edges")
         width = max(0.3, 0.05 * canvas.d50_pt)
         canvas.lines(edges, state.pos[state.contacts.i[rows]], state.contacts.branch[rows], width)
+        graph = state.graph
+        walled = np.arange(rows.size, graph.n_edges)  # with rigid walls: the wall edges
+        if walled.size:
+            points = np.vstack([np.asarray(state.pos)[:, :2], graph.wall_points[:, :2]])
+            canvas.lines(edges, points[graph.v1[walled]], graph.branch[walled, :2], width)
         vertices = np.flatnonzero(state.in_graph)
         dots = canvas.layer("vertices", fill="black")
         r = max(0.6, 0.07 * canvas.d50_pt)

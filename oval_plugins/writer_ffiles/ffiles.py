@@ -38,6 +38,11 @@ Where the manual is inconsistent, oval decides so (see also docs/micro.md):
 * Fc lists every contact now touching; F1, F2, P1, P2 are 0 for contacts
   that are not edges of the particle graph. ``ftold`` is the tangential
   force on V1 (the negative of the core's force on j).
+* With rigid walls (2D) the Fc-file has, after the contacts, a row per wall
+  contact (Fw's order), V2 = −k for the k-th wall: the walled particle
+  graph's edges to the walls, so ``hv``, F1…P2 and Fd carry that graph;
+  P2 of a wall row is 0 (the edges along a wall have no rows). See
+  docs/micro.md and docs/formats.md.
 """
 
 from __future__ import annotations
@@ -350,13 +355,26 @@ def fc_layout(run, tstar: bool = False) -> Layout:
     return layout + (TSTAR,) if tstar else layout
 
 
-def fc_text(run, table, graph=None) -> str:
+def fc_text(run, table, graph=None, wall_table=None) -> str:
+    """The Fc lines; in 2D with ``wall_table`` (the walls' contacts) a line
+    per wall contact follows the contacts, V2 = −k for the k-th wall (1-based,
+    the order of the Fw-file's names), branch the arm to the contact point,
+    Fw's c_eta, fn and ft (on V1), T* 0 (docs/formats.md)."""
     tstar = _tstar(run, table)
     layout = fc_layout(run, tstar is not None)
     v1, v2 = table["i"] + 1, table["j"] + 1
     branch, normal = table["branch"], table["normal"]
     fn = table["fn"]
     ft_v1 = -table["ft"]  # the manual's ftold acts on V1; the core's ft acts on j
+    if run.dim == 2 and wall_table is not None and wall_table["particle"].size:
+        branch = np.vstack([branch, wall_table["arm"]])
+        normal = np.vstack([normal, -wall_table["normal"]])  # outward from V1, into the wall
+        fn = np.concatenate([fn, wall_table["fn"]])
+        ft_v1 = np.vstack([ft_v1, wall_table["ft"]])  # the walls' ft acts on the particle
+        if tstar is not None:
+            tstar = np.concatenate([tstar, np.zeros(wall_table["particle"].size)])
+        v1 = np.concatenate([v1, wall_table["particle"] + 1])
+        v2 = np.concatenate([v2, -(wall_table["wall"] + 1)])
     if run.dim == 2:
         if graph is not None:
             dcel = graph.dcel(table["i"], table["j"])
@@ -388,10 +406,10 @@ def write_ffiles(run, index: int, out_dir: str | Path | None = None) -> dict[str
         walls = run.boundary.wall_snapshot(run)
     names = ffile_names(index, run.scene.name, run.dim, walls is not None)
     table = contact_table(run)
-    graph = particle_graph(run) if run.dim == 2 else None
+    graph = particle_graph(run, walls=walls) if run.dim == 2 else None
     wall_table = walls["contacts"] if walls is not None else None
     texts = {"Fa": fa_text(run), "Fb": fb_text(run, graph, wall_table),
-             "Fc": fc_text(run, table, graph)}  # fmt: skip
+             "Fc": fc_text(run, table, graph, wall_table)}  # fmt: skip
     if run.dim == 2:
         texts["Fd"] = fd_text(graph)
     if walls is not None:
