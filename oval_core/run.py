@@ -74,6 +74,7 @@ from oval_core.kernels.slots import (  # the one table of kernel slots
     I_SINCE_BUILD,
     I_SIZE,
     I_STIFF,
+    I_THREADS,
 )
 from oval_core.kernels.state import Cell, Contacts, Control, KernelState, Particles, Walls
 from oval_core.registry import Registry
@@ -169,6 +170,7 @@ class Run:
             from oval_core.formats.restart import restore
 
             restore(self, scene.restart)
+            self.ipar[I_THREADS] = self.threads
             self._damping_coefficients(self.damping_overlap)
             self.warnings.append(
                 "Restarting from the C-file " + scene.restart["path"] + "\n"
@@ -609,7 +611,14 @@ class Run:
 
     def _compose(self) -> None:
         """The scene's kernel: one stage per selected plugin (oval_core.compose)."""
-        self.threads = thread_count(self.requested_threads, self.n)
+        saved = None
+        restart = self.scene.restart
+        if restart is not None and restart.get("resume"):
+            ipar = restart["arrays"].get("ipar")
+            if ipar is not None and len(ipar) > I_THREADS and ipar[I_THREADS] > 0:
+                saved = int(ipar[I_THREADS])  # the stopped run's: continue bit for bit
+        self.threads = thread_count(self.requested_threads, self.n, saved)
+        self.ipar[I_THREADS] = self.threads
         use_threads(self.threads)
         selected = {"shape": self.shape, "contact": self.contact, "boundary": self.boundary,
                     "control": self.control, "body": self.body}  # fmt: skip
@@ -1484,14 +1493,17 @@ def parse_threads(value, source: str) -> int:
     return count
 
 
-def thread_count(requested, n: int) -> int:
+def thread_count(requested, n: int, saved: int | None = None) -> int:
     """Threads of the composed kernel: ``requested`` (``--threads``), else
-    ``$OVAL_THREADS``, else every core this process may use — but one for a
-    scene of fewer than :data:`AUTO_THREADS_MIN_PARTICLES` particles. The
-    results depend on the count (the order of the force sums), never on how
-    the threads are scheduled."""
+    ``saved`` (the count of the run being resumed), else ``$OVAL_THREADS``,
+    else every core this process may use — but one for a scene of fewer than
+    :data:`AUTO_THREADS_MIN_PARTICLES` particles. The results depend on the
+    count (the order of the force sums), never on how the threads are
+    scheduled."""
     if requested is not None:
         return parse_threads(requested, "--threads")
+    if saved is not None:
+        return saved
     env = os.environ.get("OVAL_THREADS", "").strip()
     if env:
         return parse_threads(env, "OVAL_THREADS")

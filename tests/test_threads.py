@@ -103,6 +103,38 @@ def test_rigid_walls_one_and_two_threads_agree(tmp_path):
     assert np.abs(wall_force - walls_one).max() <= 1e-9 * np.abs(walls_one).max()
 
 
+def test_a_resumed_run_keeps_its_thread_count(tmp_path):
+    """``oval run --resume`` of a run stopped on 2 threads continues on 2
+    (a small scene would otherwise take one) and ends in the bits of the run
+    never stopped."""
+    from oval_core.api import hookimpl
+    from oval_core.cli import load_scene, resume_scene
+    from oval_core.formats.runfile import read_runfile, write_runfile
+
+    class Stop:
+        @hookimpl(trylast=True)
+        def oval_output(self, run, record):
+            if record["iout"] == 3:
+                run._interrupted = "SIGTERM"
+
+    params, segments = read_runfile(SAMPLES / "runfiles" / "LoadComp")
+    first_segment = segments[0]
+    first_segment.igoal, first_segment.finalv, first_segment.ipts = 70, 60.0, 10
+    write_runfile(tmp_path / "Short", params, [first_segment])
+    runfile, startfile = str(tmp_path / "Short"), str(SAMPLES / "startfiles" / "Dcircles_1000")
+    whole = Run(load_scene(runfile, startfile), out_dir=tmp_path / "whole", threads=2)
+    whole.run()
+    stopped = Run(load_scene(runfile, startfile), out_dir=tmp_path / "stopped", threads=2)
+    stopped.registry.manager.register(Stop())
+    assert stopped.run()["stopped"].startswith("terminated")
+    scene, folder = resume_scene(str(tmp_path / "stopped"))
+    again = Run(scene, out_dir=folder)
+    assert again.threads == 2
+    again.run()
+    for name in ("pos", "vel", "omega", "stress", "F", "acc"):
+        assert np.array_equal(getattr(whole, name), getattr(again, name)), name
+
+
 def test_a_thread_count_gives_the_same_bits_every_run():
     first = final_state("Dcircles_1000", 2)
     second = final_state("Dcircles_1000", 2)

@@ -43,6 +43,7 @@ I_SINCE_BUILD = 9  # steps since the last neighbour build
 I_LOOP = 10  # cycle within the current deformation step (to resume after a rebuild)
 I_BAD = 11  # index of the particle or contact that went bad
 I_STIFF = 12  # 1 when a stress component is controlled (the servo needs the stiffness)
+I_THREADS = 13  # threads of the kernel (a resumed run keeps them, so it continues bit for bit)
 I_SIZE = 16
 
 # --- acc: accumulators ---------------------------------------------------------
