@@ -27,8 +27,8 @@ g = r_i + r_j − |b + C_j − C_i|:
 
 * **cap–cap**: both core points fixed: n = D/|D|, closed form;
 * **cap–torus**: a point and a circle: the core point on the circle lies
-  in the plane through the axis and the point, closed form (two
-  candidates, the near and the far side);
+  in the plane through the axis and the point, closed form (of the two
+  candidates, the near and the far side, the near one: :func:`_cap_torus`);
 * **torus–torus**: two circles: Newton's method on the sphere for g's
   torus–torus piece (analytic gradient and Hessian in the tangent plane,
   a step limited to 0.5 rad, halved until g does not grow), from the
