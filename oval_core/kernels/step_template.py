@@ -417,15 +417,14 @@ def pair_contacts_threaded(p, c, cell, mparams, fpar, acc, L, need_stiff, need_b
     Thread t takes the particles i of ``bounds[t]`` ≤ i < ``bounds[t+1]``
     (ranges of about equal pair counts, :func:`thread_work`) and adds its
     forces and torques (on i and on its partners j) into its own buffers
-    ``fbuf[t]``/``tbuf[t]``, its stiffness into ``sbuf[t]`` and its scalar
-    sums into row t of ``sums``; each contact's history belongs to its i, so
-    to one thread. The buffers are then added to the forces in thread order
-    (in parallel over particles, zeroing them for the next step) and the
-    sums likewise: the summation order differs from one thread's, so results
-    differ from it by round-off only. Thread 0 adds into ``p.force`` and
-    ``p.torque`` themselves; the other threads' buffers are added by
-    :func:`add_thread_forces`, after this stage (:func:`reduce_forces`) or,
-    when nothing reads the forces before the integration, inside it.
+    ``fbuf[t]``/``tbuf[t]`` — thread 0 into ``p.force``/``p.torque``
+    themselves, which no other thread writes here — its stiffness into
+    ``sbuf[t]`` and its scalar sums into row t of ``sums``; each contact's
+    history belongs to its i, so to one thread. The scalar sums are added
+    here in thread order; the force buffers by :func:`add_thread_forces`,
+    after this stage (:func:`reduce_forces`) or, when nothing reads the
+    forces before the integration, inside it. The summation order differs
+    from one thread's, so results differ from it by round-off only.
     """
     bounds, fbuf, tbuf, sbuf, sums, _ = work
     force, torque, stiff = p.force, p.torque, cell.stiff
@@ -444,7 +443,8 @@ def pair_contacts_threaded(p, c, cell, mparams, fpar, acc, L, need_stiff, need_b
             bounds[t], bounds[t + 1], own_force, own_torque, own_stiff,
         )  # fmt: skip
         store_row(sums[t], part)
-    total = np.zeros(PAIR_SUMS)
+    total = sums[THREADS]  # the last row: the totals
+    total[:] = 0.0
     worst = -1
     max_overlap_ratio = 0.0
     for t in range(THREADS):
@@ -863,7 +863,8 @@ def thread_work(start):
     pairs; ``fbuf``, ``tbuf`` (THREADS, n, 3) each thread's forces and
     torques (kept zero between steps; thread 0 adds into the forces
     themselves and leaves its own zero); ``sbuf`` (THREADS, 3, 3) stiffness;
-    ``sums`` (THREADS, PAIR_SUMS) and ``isums`` (THREADS, 8) scalar sums.
+    ``sums`` (THREADS + 1, PAIR_SUMS) and ``isums`` (THREADS, 8) scalar sums
+    (the last row of ``sums``: their totals).
     With one thread all are empty."""
     n = start.shape[0] - 1
     threads = THREADS if THREADS > 1 else 0
@@ -876,8 +877,8 @@ def thread_work(start):
         bounds[threads] = n
     fbuf = np.zeros((threads, n if threads else 0, 3))
     tbuf = np.zeros((threads, n if threads else 0, 3))
-    return (bounds, fbuf, tbuf, np.zeros((threads, 3, 3)), np.zeros((threads, PAIR_SUMS)),
-            np.zeros((threads, 8)))  # fmt: skip
+    sums = np.zeros((threads + 1 if threads else 0, PAIR_SUMS))
+    return bounds, fbuf, tbuf, np.zeros((threads, 3, 3)), sums, np.zeros((threads, 8))
 
 
 @njit(cache=True, fastmath=FAST)
