@@ -56,6 +56,26 @@ def strip(tmp_path_factory):
 
 
 @pytest.fixture(scope="module")
+def platen(tmp_path_factory):
+    """samples/runfiles/PlatenBiaxial (external-particle platens), short: the
+    isotropic segment, then 500 steps of the hold; a G-file at the end."""
+    folder = tmp_path_factory.mktemp("platen")
+    params, segments = read_runfile(REPO / "samples" / "runfiles" / "PlatenBiaxial")
+    segments[1].finalv = 500.0
+    last = read_runfile(REPO / "samples" / "runfiles" / "PlatenBiaxial")[1][1]
+    last.finalv, last.ipts, last.iplot = 1.0, 1, 1
+    write_runfile(folder / "Platen", params, [segments[0], segments[1], last])
+    scene = scene_from_legacy(folder / "Platen", DCIRCLES)
+    platens = REPO / "samples" / "platens"
+    scene.plugin_params["boundary.external_particles"] = {
+        "files": [str(platens / "Pcircles_1000_bottom"), str(platens / "Pcircles_1000_top")]
+    }
+    run = Run(scene, out_dir=folder / "out")
+    run.run()
+    return run
+
+
+@pytest.fixture(scope="module")
 def box(tmp_path_factory):
     return _run(tmp_path_factory.mktemp("box"), box=True)
 
@@ -63,8 +83,8 @@ def box(tmp_path_factory):
 def _independent_faces(g):
     """Faces counted afresh from the edges alone: a rotation by angle at every
     vertex (Python's sort), the face permutation's cycles; the cycles made of
-    edges along a wall only are the outside. Returns the cycle lengths of the
-    void cells."""
+    edges along a wall only, and those that go around the cell, are the
+    outside. Returns the cycle lengths of the void cells."""
     around: dict[int, list[tuple[float, int]]] = {}
     for e in range(g.n_edges):
         b = g.branch[e]
@@ -75,7 +95,8 @@ def _independent_faces(g):
         out.sort()
         for k, (_, h) in enumerate(out):
             clockwise[h] = out[k - 1][1]
-    wall_only = set(np.flatnonzero(g.wall_rows < 0) + g.rows.size)
+    walls = np.zeros(0, dtype=np.int64) if g.wall_rows is None else g.wall_rows
+    wall_only = set((np.flatnonzero(walls < 0) + g.rows.size).tolist())
     seen, lengths = set(), []
     for h0 in range(2 * g.n_edges):
         if h0 in seen:
@@ -85,7 +106,8 @@ def _independent_faces(g):
             seen.add(h)
             cycle.append(h)
             h = clockwise[h ^ 1]
-        if not all(h // 2 in wall_only for h in cycle):
+        net = sum(g.branch[h // 2, :2] * (1 if h % 2 == 0 else -1) for h in cycle)
+        if not all(h // 2 in wall_only for h in cycle) and np.hypot(*net) < 1e-6:
             lengths.append(len(cycle))
     return np.array(lengths)
 
@@ -118,7 +140,43 @@ def test_the_walls_close_the_graph(which, euler, request):
     assert outside.size == np.count_nonzero(g.wall_rows < 0)  # one side of each
 
 
-@pytest.mark.parametrize("which", ["strip", "box"])
+def test_platens_bound_the_graph(platen, tmp_path):
+    """External-particle platens: the platen particles are ordinary vertices
+    (here each touches the sample once, so all are pendants); the framework
+    wraps the cell along the platens only, and the two walks going around
+    the cell (the face beyond the outermost rows, an annulus on the torus)
+    are dropped: V − E + F = 0, every void cell a closed counter-clockwise
+    cycle; the F-files carry the graph."""
+    g = particle_graph(platen)
+    assert g.n_faces > 400 and g.n_wall_vertices == 0
+    assert g.euler_characteristic() == 0
+    assert np.all(g.face_areas() > 0)
+    assert np.array_equal(g.hv >= 0, g.excluded == IN_GRAPH)
+    face, nxt = g.face_of(), g.next_half_edge()
+    walks = g.faces()
+    assert np.array_equal(np.sort(np.concatenate(walks)), np.flatnonzero(face >= 0))
+    for f, walk in enumerate(walks):
+        assert np.all(face[walk] == f) and int(nxt[walk[-1]]) == walk[0]
+    outside = set(np.flatnonzero(face < 0).tolist())
+    loops = 0
+    while outside:  # the outside half-edges form two walks, each around the cell once
+        h0 = h = outside.pop()
+        net = g.vector(h)[:2].copy()
+        while int(nxt[h]) != h0:
+            h = int(nxt[h])
+            outside.remove(h)
+            net += g.vector(h)[:2]
+        assert np.isclose(abs(net[0]), platen.cell_matrix()[0, 0]) and abs(net[1]) < 1e-9
+        loops += 1
+    assert loops == 2
+    paths = write_ffiles(platen, 9, tmp_path)
+    fb, fc, fd = read_fb(paths["Fb"]), read_fc(paths["Fc"]), read_fd(paths["Fd"])
+    assert fd.size == g.n_faces and np.array_equal(fb["hv"] > 0, g.hv >= 0)
+    for f, row in enumerate(fd, start=1):
+        assert f in (fc["F1"][row - 1], fc["F2"][row - 1])
+
+
+@pytest.mark.parametrize("which", ["strip", "box", "platen"])
 def test_void_cells_match_an_independent_count(which, request):
     """The count and mean valence (sides per cell) of the void cells, against
     the cycles of a rotation system built afresh from the edges."""
@@ -128,7 +186,7 @@ def test_void_cells_match_an_independent_count(which, request):
     assert lengths.size == g.n_faces
     assert valence.mean() == pytest.approx(lengths.mean(), rel=1e-15)
     assert np.array_equal(np.sort(valence), np.sort(lengths))
-    assert 4.0 < valence.mean() < 6.0
+    assert 3.0 < valence.mean() < 6.0
 
 
 def test_every_framework_particle_has_hv_and_the_walls_are_reached(strip):

@@ -204,7 +204,7 @@ def _framework(n, i, j, shift):
     return alive, excluded
 
 
-def _walled_framework(n, i, j, wall_particle, wall_node, corners):
+def _walled_framework(n, i, j, wall_particle, wall_node, corners, anchored=None, shift=None):
     """The framework of a run with rigid walls (docs/micro.md), as :func:`_framework`.
 
     The walls are nodes ``n..n+w-1`` of the pruning graph, joined to each
@@ -213,22 +213,34 @@ def _walled_framework(n, i, j, wall_particle, wall_node, corners):
     contacts. The framework is the connected piece that holds every wall;
     pendants (particles with fewer than two contacts, walls counted) and
     peninsulas (blocks that hang on by one particle and touch no wall) go,
-    repeatedly. Returns (mask over the contacts, mask over the wall
-    contacts, ``excluded`` per particle).
+    repeatedly. With ``anchored`` (n,) bool, the platens' particles (and
+    ``shift`` the contacts' image shifts): the framework is the cluster that
+    holds most of them and wraps the cell, and a peninsula is a block that
+    holds none of them and does not wrap. Returns
+    (mask over the contacts, mask over the wall contacts, ``excluded`` per
+    particle).
     """
     m, c = i.size, wall_particle.size
     corners = np.asarray(corners, dtype=np.int64).reshape(-1, 2)
     a = np.concatenate([i, wall_particle, corners[:, 0]])
     b = np.concatenate([j, wall_node, corners[:, 1]])
-    nodes = n + int(max(wall_node.max(initial=-1), corners.max(initial=-1)) - n + 1)
-    shift = np.zeros((a.size, 2), dtype=np.int64)
+    nodes = max(n, int(max(wall_node.max(initial=-1), corners.max(initial=-1))) + 1)
+    image = np.zeros((a.size, 2), dtype=np.int64)
+    if shift is not None:
+        image[:m] = np.asarray(shift, dtype=np.int64)[:, :2]
+    shift = image
     excluded = np.full(n, ISLAND, dtype=np.int8)
     none = (np.zeros(m, dtype=bool), np.zeros(c, dtype=bool), excluded)
-    if c == 0:
-        return none
-    component, _ = _components(nodes, a, b, shift, np.arange(a.size))
-    walls = component[n:]
-    if np.any(walls < 0) or np.any(walls != walls[0]):  # the walls are not joined
+    anchor = np.arange(nodes) >= n
+    if anchored is not None:
+        anchor[:n] = anchored
+    component, ranks = _components(nodes, a, b, shift, np.arange(a.size))
+    walls = component[anchor & ((np.arange(nodes) >= n) | (component >= 0))]
+    if anchored is not None and walls.size:  # platens: the cluster holding most of them
+        walls = np.array([np.bincount(walls).argmax()])
+        if ranks[walls[0]] == 0:
+            return none
+    if walls.size == 0 or np.any(walls < 0) or np.any(walls != walls[0]):  # not joined
         return none
     in_main = component == walls[0]
     alive = in_main[a].copy()
@@ -244,7 +256,7 @@ def _walled_framework(n, i, j, wall_particle, wall_node, corners):
             excluded[leaves[:n]] = PENDANT
             alive &= ~(leaves[a] | leaves[b])
         # peninsulas: leaf blocks without a wall, all at once, then again
-        blocks, _ = _blocks(nodes, a, b, shift, np.flatnonzero(alive))
+        blocks, cycles = _blocks(nodes, a, b, shift, np.flatnonzero(alive))
         members = [np.unique(np.concatenate([a[k], b[k]])) for k in blocks]
         count = np.zeros(nodes, dtype=np.int64)
         for vertices in members:
@@ -252,7 +264,9 @@ def _walled_framework(n, i, j, wall_particle, wall_node, corners):
         flat = [
             k
             for k, vertices in enumerate(members)
-            if np.all(vertices < n) and np.count_nonzero(count[vertices] >= 2) <= 1
+            if not np.any(anchor[vertices])
+            and np.count_nonzero(count[vertices] >= 2) <= 1
+            and _rank2(cycles[k]) == 0
         ]
         if not flat or len(blocks) <= 1:
             break
@@ -619,6 +633,7 @@ def particle_graph(
     cell: np.ndarray | None = None,
     solid_area: np.ndarray | None = None,
     walls: dict | None = None,
+    platens: np.ndarray | None = None,
 ) -> Graph:
     """The 2D particle graph of the load-bearing framework, with its DCEL.
 
@@ -645,6 +660,14 @@ def particle_graph(
     peninsulas that touch no wall left out); the faces are the void cells
     between the walls, and the faces beyond them are dropped: V − E + F = 0
     between two walls, 1 in a box.
+
+    With external-particle platens (``platens``: (n,) bool, the boundary
+    particles, taken from the run's boundary) the platens bound one
+    direction: the framework is the piece that holds every platen particle
+    with contacts (pendants and peninsulas that touch no platen left out),
+    the platen particles are ordinary vertices, and the face beyond the
+    outermost platen rows (on the torus an annulus: its two walks go around
+    the cell) is dropped: V − E + F = 0.
     """
     if hasattr(source, "cflag"):
         run = source
@@ -658,6 +681,9 @@ def particle_graph(
         if (walls is None and present is not None and present.plane.shape[0]
                 and hasattr(run.boundary, "wall_snapshot")):  # fmt: skip
             walls = run.boundary.wall_snapshot(run)
+        marked = getattr(run.boundary, "boundary_particles", None)
+        if platens is None and walls is None and marked is not None:
+            platens = np.asarray(marked(run), dtype=bool)
     else:
         table = source
         if n is None:
@@ -677,6 +703,13 @@ def particle_graph(
             graph.wall_particle, graph.wall_index = (wall_arrays["wall_particle"],
                                                      wall_arrays["wall_index"])  # fmt: skip
             return graph
+    elif platens is not None and np.any(platens):
+        none = np.zeros(0, dtype=np.int64)
+        alive, _, excluded = _walled_framework(n, i, j, none, none, [], platens, shift)
+        rows = np.flatnonzero(alive)
+        if rows.size == 0:
+            return _empty_graph(n, n_rows, excluded, cell, solid_area)
+        v1, v2, branch = i[rows], j[rows], branch_all[rows]
     else:
         alive, excluded = _framework(n, i, j, shift)
         rows = np.flatnonzero(alive)
@@ -729,10 +762,27 @@ def particle_graph(
             h = cw[h]
             if h == start:
                 break
+    if platens is not None and not wall_arrays and np.any(platens):
+        face, heads = _drop_winding_faces(face, heads, branch)
     return Graph(n=n, n_rows=n_rows, rows=rows, v1=v1, v2=v2, branch=branch,
                  f1=face[0::2].copy(), f2=face[1::2].copy(), p1=p1, p2=p2, hv=hv,
                  hf=np.array(heads, dtype=np.int64), excluded=excluded, cell=cell,
                  solid_area=solid_area, _cw=cw, **wall_arrays)  # fmt: skip
+
+
+def _drop_winding_faces(face, heads, branch):
+    """Drop the faces whose walk goes around the cell (net step not 0): with
+    platens, the annulus beyond the outermost rows; renumber the others in order."""
+    step = np.empty((face.size, 2))
+    step[0::2], step[1::2] = branch[:, :2], -branch[:, :2]
+    total = np.zeros((len(heads), 2))
+    np.add.at(total, face, step)
+    scale = np.abs(branch[:, :2]).sum(axis=0).max()
+    winding = np.linalg.norm(total, axis=1) > 1e-9 * scale
+    number = np.cumsum(~winding) - 1
+    number[winding] = -1
+    kept = [h for h, w in zip(heads, winding.tolist(), strict=True) if not w]
+    return number[face], kept
 
 
 def _pos_of(source, table) -> np.ndarray:
