@@ -1510,6 +1510,25 @@ def thread_count(requested, n: int, saved: int | None = None) -> int:
     return available_cores() if n >= AUTO_THREADS_MIN_PARTICLES else 1
 
 
+def busy_cores(interval: float = 0.1) -> float | None:
+    """How many cores other processes kept busy over ``interval`` seconds
+    (this one sleeps meanwhile), from /proc/stat; None where it cannot be read."""
+    def sample():
+        with open("/proc/stat") as stat:
+            fields = [float(v) for v in stat.readline().split()[1:]]
+        return sum(fields), fields[3] + (fields[4] if len(fields) > 4 else 0.0)
+
+    try:
+        total0, idle0 = sample()
+        time.sleep(interval)
+        total1, idle1 = sample()
+    except (OSError, ValueError, IndexError):
+        return None
+    if total1 <= total0:
+        return None
+    return (1.0 - (idle1 - idle0) / (total1 - total0)) * (os.cpu_count() or 1)
+
+
 def use_threads(threads: int) -> None:
     """Let numba run the kernel's parallel loops on ``threads`` threads (at
     most the threads numba started; a larger count still gives the same bits,
@@ -1518,11 +1537,17 @@ def use_threads(threads: int) -> None:
         return  # a one-thread kernel has no parallel loops: numba's threads stay unstarted
     if "OMP_WAIT_POLICY" not in os.environ and "GOMP_SPINCOUNT" not in os.environ:
         # read by OpenMP when numba starts its threads (below, the first time):
-        # idle threads sleep instead of spinning. Spinning is a little faster on
-        # an otherwise idle machine but on a shared one (other jobs on the
-        # cores) a spinning thread took the core from the working one and a
-        # step ran 20× slower than on one thread (benchmarks/README.md, Threads)
-        os.environ["OMP_WAIT_POLICY"] = "passive"
+        # how its threads wait between the parallel loops. On free cores
+        # spinning ("active") gave 1.7× one thread for 4008 disks, libgomp's
+        # default (spin a while, then sleep) 1.3×; but with other jobs on the
+        # cores a spinning thread took the core from the working one and a
+        # step ran 20× slower than on one thread, where sleeping ("passive")
+        # lost little (benchmarks/README.md, Threads). So: spin when the other
+        # cores are free as the run starts, sleep when they are not
+        busy = busy_cores()
+        if busy is not None:
+            free = busy + threads <= available_cores() + 0.25
+            os.environ["OMP_WAIT_POLICY"] = "active" if free else "passive"
     import numba
 
     numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))
