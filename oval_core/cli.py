@@ -442,8 +442,9 @@ def convert_command(runfile, startfile, output, with_plugins, platen_files) -> N
 @click.option("--slow", is_flag=True, help="stability: include the slow cases.")
 @click.option("--peer", type=click.Choice(["lammps"]), default=None,
               help="throughput: also run the peer code on the same work and print the ratio.")
-@click.option("--peer-ranks", default=1, show_default=True,
-              help="throughput: MPI ranks for the peer (mpirun -np).")  # fmt: skip
+@click.option("--peer-ranks", type=int, default=None,
+              help="throughput: MPI ranks for the peer (mpirun -np); default: as many as "
+                   "oval's row has threads.")  # fmt: skip
 @click.option("--threads", "threads", metavar="N[,N...]", default=None,
               help="throughput: oval's kernel threads, one row per count (e.g. 1,2); "
                    "default as oval run's.")  # fmt: skip
@@ -498,8 +499,9 @@ def bench_command(what, args, steps, repeat, dt_fractions, rates, algoris, durat
                     f"(median of {repeat}; contacts {result['contacts']})"
                 )
                 if "ratio" in result:
+                    ranks = result["peer_ranks"]
                     click.echo(
-                        f"  {peer} ({peer_ranks} rank{'s' if peer_ranks > 1 else ''}): "
+                        f"  {peer} ({ranks} rank{'s' if ranks > 1 else ''}): "
                         f"particle-steps/s={result['peer_particle_steps_per_s']:.3e}  "
                         f"oval/{peer} = {result['ratio']:.2f}"
                     )

@@ -1529,6 +1529,12 @@ def busy_cores(interval: float = 0.1) -> float | None:
     return (1.0 - (idle1 - idle0) / (total1 - total0)) * (os.cpu_count() or 1)
 
 
+#: busy-wait spins of an OpenMP thread between parallel loops before it
+#: sleeps (libgomp's GOMP_SPINCOUNT; its default 300k sleeps between steps,
+#: "active" means 30 billion): 3M spins are about 0.1 s on this machine
+IDLE_SPINS = "3M"
+
+
 def use_threads(threads: int) -> None:
     """Let numba run the kernel's parallel loops on ``threads`` threads (at
     most the threads numba started; a larger count still gives the same bits,
@@ -1547,7 +1553,13 @@ def use_threads(threads: int) -> None:
         busy = busy_cores()
         if busy is not None:
             free = busy + threads <= available_cores() + 0.25
-            os.environ["OMP_WAIT_POLICY"] = "active" if free else "passive"
+            if free:
+                # spin through the gaps between steps, then sleep: "active"
+                # spun on for seconds after a run, taking a core from what the
+                # process did next (the peer code of oval bench, a notebook)
+                os.environ["GOMP_SPINCOUNT"] = IDLE_SPINS
+            else:
+                os.environ["OMP_WAIT_POLICY"] = "passive"
     import numba
 
     numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))

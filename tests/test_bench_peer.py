@@ -42,6 +42,24 @@ def test_the_peer_s_figure_and_the_ratio_are_printed_beside_oval_s(monkeypatch):
     assert asked == {"dfile": str(DCIRCLES), "steps": 40, "mode": "oedo", "ranks": 2}
 
 
+def test_each_thread_row_meets_the_peer_on_as_many_ranks(monkeypatch):
+    """oval on N threads against LAMMPS on N MPI ranks: the same cores (issue 14:
+    "ahead of LAMMPS with 2 MPI ranks")."""
+    asked = []
+
+    def fake_peer(dfile, steps, mode, repeat, ranks):
+        asked.append(ranks)
+        return {"particle_steps_per_s": 1000 * steps / 2.5, "lammps_version": "7 Jan 2022"}
+
+    monkeypatch.setattr(peer_lammps, "run_peer", fake_peer)
+    result = bench("--peer", "lammps", "--threads", "1,2")
+    assert result.exit_code == 0, result.output
+    assert asked == [1, 2]
+    lines = result.output.splitlines()
+    assert "threads=1 " in lines[0] and lines[1].startswith("  lammps (1 rank): ")
+    assert "threads=2 " in lines[2] and lines[3].startswith("  lammps (2 ranks): ")
+
+
 def test_a_missing_peer_is_said_and_oval_s_figure_still_printed(monkeypatch):
     monkeypatch.setattr(peer_lammps, "find_lmp", lambda: None)
     result = bench("--peer", "lammps")

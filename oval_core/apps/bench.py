@@ -83,7 +83,7 @@ PEERS = ("lammps",)
 
 
 def side_by_side(startfile: str, peer: str = "lammps", steps: int = 2000, repeat: int = 3,
-                 ranks: int = 1, threads: int | None = None) -> dict:  # fmt: skip
+                 ranks: int | None = None, threads: int | None = None) -> dict:  # fmt: skip
     """oval's throughput and the peer's on one D-file, measured one after the
     other in this call, and their ratio (oval / peer).
 
@@ -92,13 +92,16 @@ def side_by_side(startfile: str, peer: str = "lammps", steps: int = 2000, repeat
     at a fixed rate with the lateral sides fixed) for the same number of
     steps; its figure is n·steps over LAMMPS's own loop time. Where the peer
     cannot run (not installed, a shape it does not model) the row says why in
-    ``peer_skipped`` or ``peer_error`` and has no ratio.
+    ``peer_skipped`` or ``peer_error`` and has no ratio. ``ranks``: the
+    peer's MPI ranks; None gives it as many as oval's run had threads, so
+    each row compares the two codes on the same cores.
     """
     from oval_core.apps import peer_lammps
 
     if peer not in PEERS:
         raise ValueError(f"unknown peer {peer!r}: oval compares with {', '.join(PEERS)}")
     ours = throughput(startfile, steps=steps, repeat=repeat, threads=threads)
+    ranks = int(ours["threads"]) if ranks is None else ranks
     theirs = peer_lammps.run_peer(startfile, steps=steps, mode="oedo", repeat=repeat,
                                   ranks=ranks)  # fmt: skip
     row = dict(ours, peer=peer, peer_ranks=ranks)
