@@ -8,6 +8,7 @@ constant), so the first run of these tests compiles a few kernels.
 
 from __future__ import annotations
 
+import os
 import tempfile
 from pathlib import Path
 
@@ -180,3 +181,21 @@ def test_a_bad_environment_value_names_it(monkeypatch):
     monkeypatch.setenv("OVAL_THREADS", "0")
     with pytest.raises(InputError, match="OVAL_THREADS must be a whole number"):
         thread_count(None, 10)
+
+
+@pytest.mark.parametrize("busy, spins, policy", [(0.0, "3M", None), (1.9, None, "passive")])
+def test_waiting_threads_spin_a_little_on_free_cores_and_sleep_on_busy_ones(
+    monkeypatch, busy, spins, policy
+):
+    """On free cores the threads spin a bounded while between the parallel loops
+    (OMP_WAIT_POLICY=active spun on after the run, taking a core from whatever the
+    process did next); on busy ones they sleep at once."""
+    from oval_core import run as run_module
+
+    for name in ("OMP_WAIT_POLICY", "GOMP_SPINCOUNT"):
+        monkeypatch.delenv(name, raising=False)
+    monkeypatch.setattr(run_module, "busy_cores", lambda: busy)
+    monkeypatch.setattr(run_module, "available_cores", lambda: 2)
+    run_module.use_threads(2)
+    assert os.environ.get("GOMP_SPINCOUNT") == spins
+    assert os.environ.get("OMP_WAIT_POLICY") == policy
