@@ -62,13 +62,15 @@ def test_oval_run_writes_the_same_b_file_as_the_command_bit_for_bit(api_run, sho
 
 
 def test_the_run_command_is_a_thin_layer_over_oval_run(short_biaxial, tmp_path, monkeypatch):
-    """``oval run`` hands its scene, folder and checkpoint setting to ``oval.run``."""
+    """``oval run`` hands its scene, folder, checkpoint setting and thread count to
+    ``oval.run``."""
     import oval_core.actions
 
     calls = []
 
-    def spy(scene, out=None, progress=True, extra_plugins=(), checkpoint_every=None):
-        calls.append((scene.name, str(out), progress, checkpoint_every))
+    def spy(scene, out=None, progress=True, extra_plugins=(), checkpoint_every=None,
+            threads=None):  # fmt: skip
+        calls.append((scene.name, str(out), progress, checkpoint_every, threads))
         return Result(name=scene.name, out=tmp_path, records={}, summary={"stopped": None})
 
     monkeypatch.setattr(oval_core.actions, "run", spy)
@@ -76,7 +78,10 @@ def test_the_run_command_is_a_thin_layer_over_oval_run(short_biaxial, tmp_path, 
             "--checkpoint-every", "500"]  # fmt: skip
     result = CliRunner().invoke(main, args)
     assert result.exit_code == 0, result.output
-    assert calls == [("Biax", str(tmp_path / "o"), True, 500)]
+    assert calls == [("Biax", str(tmp_path / "o"), True, 500, None)]
+    result = CliRunner().invoke(main, [*args, "--threads", "2"])
+    assert result.exit_code == 0, result.output
+    assert calls[-1][-1] == 2
 
 
 def test_progress_false_shows_no_table_and_changes_no_number(short_biaxial, api_run, tmp_path,
