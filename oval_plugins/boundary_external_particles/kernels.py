@@ -18,11 +18,10 @@ and three slots the stage writes, the set's net contact force.
 
 from numba import njit
 
-from oval_core.kernels.mat3 import inverse3, matmul3
-
 # the branch to j's image k is d + H·k, as on periodic sides (a direction a
 # platen bounds has no images: the search gives k = 0 there)
-from oval_plugins.boundary_periodic.kernels import branch_vector  # noqa: F401
+from oval_core.kernels.images import branch_vector  # noqa: F401
+from oval_core.kernels.mat3 import inverse3, matmul3
 
 B_NSET = 0
 B_HEADER = 1

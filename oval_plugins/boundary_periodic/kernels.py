@@ -8,19 +8,7 @@ is empty and compiles to nothing.
 
 from numba import njit
 
-
-@njit(cache=True, inline="always")
-def branch_vector(dx, dy, dz, kx, ky, kz, hcell, dim):
-    """Branch from the centre of i to the centre of j's image k: d + H·k,
-    d = x_j − x_i (``hcell``: H row by row; in 2D the third row and column
-    are not read)."""
-    bx = dx + hcell[0] * kx + hcell[1] * ky
-    by = dy + hcell[3] * kx + hcell[4] * ky
-    if dim == 3:
-        bx += hcell[2] * kz
-        by += hcell[5] * kz
-        return bx, by, dz + hcell[6] * kx + hcell[7] * ky + hcell[8] * kz
-    return bx, by, 0.0
+from oval_core.kernels.images import branch_vector  # noqa: F401  (the stage's branch)
 
 
 @njit(cache=True)

@@ -18,7 +18,7 @@ from numba import njit
 
 # the branch to j's image k is d + H·k, as on periodic sides (a walled
 # direction has no images: the neighbour search gives k = 0 there)
-from oval_plugins.boundary_periodic.kernels import branch_vector  # noqa: F401
+from oval_core.kernels.images import branch_vector  # noqa: F401
 
 
 @njit(cache=True)
