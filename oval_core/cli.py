@@ -395,7 +395,7 @@ def convert_command(runfile, startfile, output, with_plugins, platen_files) -> N
     """
     import shlex
 
-    from oval_core.apps.convert import put_platen_files, write_runfile_of
+    from oval_core.formats.convert import put_platen_files, write_runfile_of
 
     if not Path(output).resolve().parent.is_dir():
         raise InputError("its folder does not exist", file=str(output), field="--output")
