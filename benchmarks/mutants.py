@@ -279,8 +279,10 @@ MUTANTS: tuple[Mutant, ...] = (
     Mutant(
         "dcel_faces_swapped",
         "oval_core/analysis/graph.py",
-        "        out[self.rows, 2] = self.f1 + 1\n        out[self.rows, 3] = self.f2 + 1\n",
-        "        out[self.rows, 2] = self.f2 + 1\n        out[self.rows, 3] = self.f1 + 1\n",
+        "        out[rows[edge], 2] = self.f1[edge] + 1\n"
+        "        out[rows[edge], 3] = self.f2[edge] + 1\n",
+        "        out[rows[edge], 2] = self.f2[edge] + 1\n"
+        "        out[rows[edge], 3] = self.f1[edge] + 1\n",
         (
             "tests/test_legacy_layouts.py::test_fc_face_f1_lies_on_the_left_of_v1_to_v2",
             "oval_plugins/writer_ffiles/tests",
