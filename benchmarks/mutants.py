@@ -210,7 +210,7 @@ MUTANTS: tuple[Mutant, ...] = (
     ),
     Mutant(
         "no_image_shift",
-        "oval_plugins/boundary_periodic/kernels.py",
+        "oval_core/kernels/images.py",
         "    bx = dx + hcell[0] * kx + hcell[1] * ky\n"
         "    by = dy + hcell[3] * kx + hcell[4] * ky\n",
         "    bx = dx\n    by = dy\n",
