@@ -55,7 +55,8 @@ def test_each_thread_row_meets_the_peer_on_as_many_ranks(monkeypatch):
     result = bench("--peer", "lammps", "--threads", "1,2")
     assert result.exit_code == 0, result.output
     assert asked == [1, 2]
-    lines = result.output.splitlines()
+    # (a cold kernel cache adds oval's one-line compile notice)
+    lines = [line for line in result.output.splitlines() if not line.startswith("oval: ")]
     assert "threads=1 " in lines[0] and lines[1].startswith("  lammps (1 rank): ")
     assert "threads=2 " in lines[2] and lines[3].startswith("  lammps (2 ranks): ")
 
