@@ -427,6 +427,22 @@ class BoundaryPlugin:
         """The float array ``bparams`` handed to ``boundary_interactions``."""
         return np.zeros(1)
 
+    def batch_limit(self, run) -> int | None:
+        """The most deformation steps the next kernel batch may take before
+        the boundary must be updated in Python (:meth:`after_batch`), or None
+        when it sets no limit (tight-fitting strings found again every
+        ``ncownt`` steps, §8.1.4)."""
+        return None
+
+    def after_batch(self, run, steps: int) -> None:
+        """Called after each kernel batch with the deformation steps it took."""
+
+    def boundary_work(self, run) -> float:
+        """Work the boundary's own forces did since the start of the run that
+        V σ:L does not count (a membrane's forces on the motion relative to
+        the mean field); work1t includes it. 0 for sides whose work is V σ:L."""
+        return 0.0
+
     def restart_arrays(self, run) -> dict:
         """The boundary's own state a C-file keeps beside the core's (name →
         numpy array; stored as ``boundary_<name>``), so a restart continues

@@ -950,6 +950,8 @@ class Run:
         acc = self.acc
         now = getattr(self, "snapshot_acc", acc)  # point-in-time values at these positions
         work = getattr(self, "snapshot_work", float(acc[A_WORK]))
+        # a boundary's forces may also work on the motion relative to the mean field
+        work += float(getattr(self.boundary, "boundary_work", lambda run: 0.0)(self))
         V0 = self.V0
         stress = self.stress.copy()
         defout = self.F - np.eye(3)
@@ -1446,11 +1448,17 @@ class Run:
             due = self._checkpoint_due()
             if due is not None:
                 batch = min(batch, due)
+            limit = getattr(self.boundary, "batch_limit", lambda run: None)(self)
+            if limit is not None:
+                batch = min(batch, limit)  # the boundary is updated after limit steps
             if per_step:
                 batch = 1
             status, done = kernel.run_steps(self.kernel_state(), batch, rbound_max)
             self.step_count += done
             self.since_output += done
+            after = getattr(self.boundary, "after_batch", None)
+            if after is not None:
+                after(self, done)
             if self._interrupted:
                 raise KeyboardInterrupt
             if per_step and done:
