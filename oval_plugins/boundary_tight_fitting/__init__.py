@@ -1,0 +1,364 @@
+"""Tight-fitting particle boundaries (manual §7.2, §8.1.4 ``ncownt``,
+§8.2.8 ``iflexc`` digits 1–5, §8.1.17 ``frictw``), 2D.
+
+Which sides: ``iflexc`` read as :mod:`boundary.rigid_flat <oval_plugins.boundary_rigid_flat>`
+and the examples of §8.2.8 read it — the units digit is the two x1 faces
+(left and right, ``iflexc = 1`` … ``5``), the tens digit the two x2 faces
+(bottom and top, ``10`` … ``50``); the other pair stays periodic. (The
+manual's prose calls the first digit "left and right" and §7.2 writes
+``iflexc = 40`` for side boundaries; oval follows the examples, as its
+walls do.) Boundaries on all four sides at once (both digits) are not built
+here and are refused.
+
+When: at the start of the first segment whose ``iflexc`` is not 0, the
+periodic cell is broken (never recovered, as in OVAL): the strings of
+boundary particles are found from the particle graph's load-bearing
+framework (:mod:`.strings` says exactly which particles), every particle is
+moved by whole cell edges into the strip between them (a periodic image),
+the contacts across the seam are removed and the direction loses its
+images. The cell's edge in that direction is then made the membrane's width
+— the area enclosed by the strings' branch vectors over one period — so the
+stress of the assembly (−(1/V)Σ f⊗l over every contact, the one the servo
+holds and the A- and B-files report) is the stress on the boundary: in
+equilibrium it equals the strings' forces over their area. Later segments
+give 0 (keep the mode) or another digit 1–5 on the same sides (change it).
+
+Modes (the digit): 1 stress — a membrane on the branch vectors between
+consecutive string particles, each particle pushed by half the traction
+σ·n ℓ of its two branches; σ's component normal to the strings is the
+servo's target when the segment holds it (icontr digit 1; the servo then
+keeps the cell's width on the membrane's) and its value at the break
+otherwise, the other components stay at their values at the break (no
+"hydrofracturing" by the growing axial stress). 2 and 3 displacement —
+the string particles' centres follow F exactly (3: they turn with the
+cell's spin, ½ of the F12 rate). 4 and 5 — the same normal to the strings;
+along them a particle is held while the force needed stays within
+``frictw`` times its normal reaction, and slides against that limit beyond.
+
+``ncownt`` (§8.1.4): every ``ncownt`` deformation steps the strings are
+found again in the present topology (0: never). The boundary's work on the
+motion relative to the mean field (the membrane, the holding and friction
+forces) is counted in work1t, so the energy balance closes as with periodic
+sides. A restart of a tight-fitting run is refused.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from oval_core.api import BoundaryPlugin, InputError, hookimpl
+
+from .kernels import (
+    B_ACTIVE,
+    B_AXIS,
+    B_FORCE,
+    B_FRICTW,
+    B_HEADER,
+    B_LASTF,
+    B_MODE,
+    B_NHIGH,
+    B_NLOW,
+    B_NSLIDE,
+    B_RATE,
+    B_SIGMA,
+    B_WORK,
+    P_DT,
+    P_FORCE,
+    P_PARTICLE,
+    P_POS,
+    P_SHIFT,
+    P_SIZE,
+    P_VEL,
+)
+from .strings import cut_strings, find_strings, membrane_area
+
+KEY = "boundary.tight_fitting"
+SIDES = {0: "x1 faces (left and right)", 1: "x2 faces (bottom and top)"}
+
+
+def sides_of(iflexc: int) -> tuple[int, int] | None:
+    """(broken direction, mode) of an ``iflexc``: the units digit the x1
+    faces, the tens digit the x2 faces; None for 0."""
+    tens, units = divmod(int(iflexc), 10)
+    if tens and units:
+        return -1, 0
+    if units:
+        return 0, units
+    if tens:
+        return 1, tens
+    return None
+
+
+class TightFitting(BoundaryPlugin):
+    name = "tight_fitting"
+    kernel_module = "oval_plugins.boundary_tight_fitting.kernels"
+
+    @staticmethod
+    def _where(scene):
+        return scene.runfile or scene.startfile or None
+
+    # ------------------------------------------------------------ the scene
+    def check(self, run) -> None:
+        scene = run.scene
+        where = self._where(scene)
+        if run.dim != 2:
+            raise InputError("tight-fitting boundaries (iflexc digits 1-5) are 2D only "
+                             "(manual §7.2)", file=where, field="iflexc")  # fmt: skip
+        if scene.params.nplatn:
+            raise InputError(
+                f"nplatn = {scene.params.nplatn} asks for external-particle boundaries, which "
+                "tight-fitting boundaries do not combine with; set nplatn = 0",
+                file=where, field="nplatn",
+            )  # fmt: skip
+        if scene.restart is not None:
+            raise InputError(
+                "a restart of a run with tight-fitting boundaries is not supported: the C-file "
+                "does not keep the boundary strings; start from the D- or E-file and repeat the "
+                "path", file=scene.restart.get("path", where), field="istart",
+            )  # fmt: skip
+        axis = None
+        for segment in scene.segments:
+            sides = sides_of(segment.iflexc)
+            if sides is None:
+                continue
+            tens, units = divmod(segment.iflexc, 10)
+            if 9 in (tens, units) or sides[0] < 0:
+                raise InputError(
+                    f"iflexc = {segment.iflexc}: boundary.tight_fitting makes tight-fitting "
+                    "boundaries on one pair of sides, the x1 faces (1-5) or the x2 faces "
+                    "(10-50); four tight-fitting sides, and rigid walls beside them, are not "
+                    "built",
+                    file=where, line=segment.line, field="iflexc",
+                )  # fmt: skip
+            if sides[1] > 5:
+                raise InputError(f"iflexc = {segment.iflexc}: a tight-fitting digit is 1-5 "
+                                 "(manual §8.2.8)", file=where, line=segment.line,
+                                 field="iflexc")  # fmt: skip
+            if axis is not None and sides[0] != axis:
+                raise InputError(
+                    f"iflexc = {segment.iflexc} asks for tight-fitting boundaries on the "
+                    f"{SIDES[sides[0]]}, but an earlier segment made them on the {SIDES[axis]}; "
+                    "the periodic cell is broken once (a later segment gives 0 or a digit on "
+                    "the same sides)", file=where, line=segment.line, field="iflexc",
+                )  # fmt: skip
+            axis = sides[0]
+        if axis is None:
+            raise InputError(
+                f"{KEY} needs a segment that makes the boundary: iflexc = 1-5 (x1 faces) or "
+                "10-50 (x2 faces) on the segment at whose start the cell is broken",
+                file=where, line=scene.segments[0].line if scene.segments else None,
+                field="iflexc",
+            )  # fmt: skip
+        if int(scene.params.ncownt) < 0:
+            raise InputError(f"ncownt = {scene.params.ncownt}: expected the steps between "
+                             "updates of the boundary, 0 (never) or more", file=where,
+                             field="ncownt")  # fmt: skip
+
+    def parameters(self, run) -> np.ndarray:
+        """Periodic until the break (see :mod:`.kernels` for the layout)."""
+        return np.zeros(B_HEADER)
+
+    # ------------------------------------------------------------ the break
+    @hookimpl
+    def oval_segment_start(self, run, segment, index: int) -> None:
+        sides = sides_of(segment.iflexc)
+        broken = bool(run.bparams[B_ACTIVE])
+        if sides is None and not broken:
+            return
+        if not broken:
+            self.break_cell(run, sides[0], segment)
+        if sides is not None:
+            run.bparams[B_MODE] = sides[1]
+        self._hold_normal_stress(run)
+
+    def _hold_normal_stress(self, run) -> None:
+        """The membrane's component normal to the strings: the servo's target
+        (and rate) when this segment holds it, else it keeps its value."""
+        axis = int(run.bparams[B_AXIS])
+        component = axis  # 11 or 22 in the order of icontr
+        if run.ctrl_mask[component]:
+            run.bparams[B_SIGMA + axis] = run.target[component]
+            run.bparams[B_RATE] = run.ctrl_rate[component]
+        else:
+            run.bparams[B_RATE] = 0.0
+        run.bparams[B_LASTF : B_LASTF + 3] = (run.F[0, 0], run.F[0, 1], run.F[1, 1])
+
+    def _fractional(self, run) -> np.ndarray:
+        return (run.pos @ np.linalg.inv(run.cell_matrix()).T)[:, :2]
+
+    def _edges(self, run, framework: bool):
+        """The contacts (i, j, shift (m, 2), branch (m, 2)): of the
+        load-bearing framework of the periodic cell, or all of them."""
+        from oval_core.api import contact_table, particle_graph
+
+        table = contact_table(run)
+        rows = np.arange(table["i"].size)
+        if framework:
+            graph = particle_graph(table, run.n, cell=run.cell_matrix())
+            rows = graph.rows
+        return (table["i"][rows], table["j"][rows], table["shift"][rows, :2],
+                table["branch"][rows, :2])  # fmt: skip
+
+    def break_cell(self, run, axis: int, segment) -> None:
+        """Break the periodic cell in ``axis`` (see the module)."""
+        creation = run.stress.copy()  # the stress when the boundary is made
+        stored = self._stored_energy(run)
+        a, b, shift, branch = self._edges(run, framework=True)
+        strings = find_strings(self._fractional(run), a, b, shift, branch, axis)
+        if strings is None:
+            raise InputError(
+                f"iflexc = {segment.iflexc}: the assembly has no load-bearing framework with a "
+                f"closed string of contacting particles on each of the {SIDES[axis]}; "
+                "tight-fitting boundaries need a dense assembly in equilibrium (manual "
+                "§8.2.8: equilibrate it in a periodic segment first)",
+                file=self._where(run.scene), line=segment.line, field="iflexc",
+            )  # fmt: skip
+        H = run.cell_matrix()
+        edge = H[:, axis].copy()
+        # every particle into the strip (a periodic image) ...
+        run.pos -= strings.wrap[:, None] * edge[None, :]
+        i_all, j_all = run.contact_pairs()
+        m = run.n_candidates
+        run.nb_k[:m, axis] += strings.wrap[j_all[:m]] - strings.wrap[i_all]
+        # ... the low string to the cell's face through the origin (a uniform
+        # translation changes no branch), and the cell's edge to the membrane's width
+        s = self._fractional(run)
+        run.pos -= float(np.mean(s[strings.low, axis])) * edge[None, :]
+        area = membrane_area(run.pos, strings.low, strings.low_shift, strings.high,
+                             strings.high_shift, H[:2, 1 - axis])  # fmt: skip
+        run.H0[:, axis] *= area / run.cell_volume()
+        run.periodic[axis] = 0
+        run._rebuild()  # the seam's contacts are gone: no images in axis
+        bparams = self._bparams(run, strings)
+        bparams[B_ACTIVE] = 1.0
+        bparams[B_AXIS] = axis
+        bparams[B_FRICTW] = run.params.frictw
+        # the membrane's stress: the stress at the break
+        bparams[B_SIGMA : B_SIGMA + 3] = (creation[0, 0], creation[1, 1], creation[0, 1])
+        run.bparams = bparams
+        run.tight_strings = strings
+        run.tight_since = 0
+        # the contacts across the seam take their stored energy with them: the
+        # boundary's work, so that the energy balance holds across the break
+        run.bparams[B_WORK] = self._stored_energy(run) - stored
+        run.warnings.append(
+            f"Tight-fitting boundaries on the {SIDES[axis]} (segment {run.istep}): strings of "
+            f"{strings.low.size} and {strings.high.size} particles, {strings.cut} contacts "
+            f"across the seam removed, {strings.outside} particles left outside the strings"
+        )
+
+    @staticmethod
+    def _stored_energy(run) -> float:
+        """The contacts' stored energy at the present positions (an output
+        snapshot's evaluation, on copies of the contact history)."""
+        run._snapshot()
+        return float(run.macro(extra=False)["pnrgy"]) * run.V0
+
+    @staticmethod
+    def _bparams(run, strings, old=None) -> np.ndarray:
+        """A bparams with these strings (the header copied from ``old``)."""
+        particles = np.concatenate([strings.low, strings.high])
+        shifts = np.concatenate([strings.low_shift, strings.high_shift])
+        bparams = np.zeros(B_HEADER + P_SIZE * particles.size)
+        if old is not None:
+            bparams[:B_HEADER] = old[:B_HEADER]
+        bparams[B_NLOW] = strings.low.size
+        bparams[B_NHIGH] = strings.high.size
+        blocks = bparams[B_HEADER:].reshape(-1, P_SIZE)
+        blocks[:, P_PARTICLE] = particles
+        blocks[:, P_SHIFT] = shifts
+        blocks[:, P_POS] = np.nan  # nothing to book before the first call
+        return bparams
+
+    # ------------------------------------------------------------ ncownt
+    def batch_limit(self, run) -> int | None:
+        """Steps until the strings are found again (``ncownt``), or None."""
+        ncownt = int(run.params.ncownt)
+        if not ncownt or not run.bparams[B_ACTIVE]:
+            return None
+        return max(1, ncownt - getattr(run, "tight_since", 0))
+
+    def after_batch(self, run, steps: int) -> None:
+        ncownt = int(run.params.ncownt)
+        if not ncownt or not run.bparams[B_ACTIVE]:
+            return
+        run.tight_since = getattr(run, "tight_since", 0) + steps
+        if run.tight_since >= ncownt:
+            run.tight_since = 0
+            self.refind(run)
+
+    def refind(self, run) -> None:
+        """Find the strings again in the present topology (§8.1.4)."""
+        axis = int(run.bparams[B_AXIS])
+        a, b, shift, branch = self._edges(run, framework=False)
+        strings = cut_strings(self._fractional(run), a, b, shift, branch, axis, 0.0, cut=False)
+        if strings is None:
+            return  # keep the strings the run has
+        old = run.bparams
+        blocks = old[B_HEADER:].reshape(-1, P_SIZE)
+        # the last step's work of the old strings' forces, as the kernel would book it
+        moved = ~np.isnan(blocks[:, P_POS])
+        index = blocks[:, P_PARTICLE].astype(np.int64)
+        velocity = run.vel[index, :2]
+        booked = (
+            0.5
+            * blocks[:, P_DT]
+            * np.sum(
+                blocks[:, P_FORCE : P_FORCE + 2] * (blocks[:, P_VEL : P_VEL + 2] + velocity), axis=1
+            )
+        )
+        moved &= np.any(run.pos[index, :2] != blocks[:, P_POS : P_POS + 2], axis=1)
+        bparams = self._bparams(run, strings, old)
+        bparams[B_WORK] += float(np.sum(booked[moved]))
+        run.bparams = bparams
+        run.tight_strings = strings
+
+    # ------------------------------------------------------------ outputs
+    def boundary_particles(self, run) -> np.ndarray:
+        """(n,) bool: True for the string particles (none before the break)."""
+        flags = np.zeros(run.n, dtype=bool)
+        if run.bparams[B_ACTIVE]:
+            blocks = run.bparams[B_HEADER:].reshape(-1, P_SIZE)
+            flags[blocks[:, P_PARTICLE].astype(np.int64)] = True
+        return flags
+
+    def boundary_work(self, run) -> float:
+        """The work of the boundary's forces on the motion relative to the
+        mean field since the break (the part V σ:L does not hold)."""
+        return float(run.bparams[B_WORK])
+
+    def output_columns(self, run) -> dict:
+        """Once the cell is broken: ``tight_area``, the membrane's area (the
+        strings' branch vectors over one period); per string (``low``: left
+        or bottom, ``high``: right or top) ``tight_<side>_n`` its particles,
+        ``tight_<side>_pos`` their mean coordinate across the strings and
+        ``tight_<side>_stress`` the boundary's net force on it normal to the
+        strings over the cell face's area (compression negative, as OVAL's
+        stresses); ``tight_nslide`` string particles sliding (modes 4, 5).
+        All 0 before the break (the A-file has the same columns throughout)."""
+        bparams = run.bparams
+        names = ("tight_area", "tight_low_n", "tight_low_pos", "tight_low_stress", "tight_high_n",
+                 "tight_high_pos", "tight_high_stress", "tight_nslide")  # fmt: skip
+        if not bparams[B_ACTIVE] or getattr(run, "tight_strings", None) is None:
+            return dict.fromkeys(names, 0.0)  # periodic still: the columns are 0
+        axis = int(bparams[B_AXIS])
+        strings = run.tight_strings
+        H = run.cell_matrix()
+        inverse = np.linalg.inv(H)
+        normal = inverse[axis, :2] / np.linalg.norm(inverse[axis, :2])
+        area = run.cell_volume() * np.linalg.norm(inverse[axis, :2])
+        columns = {"tight_area": membrane_area(run.pos, strings.low, strings.low_shift,
+                                               strings.high, strings.high_shift,
+                                               H[:2, 1 - axis])}  # fmt: skip
+        for side, name, particles in ((0, "low", strings.low), (1, "high", strings.high)):
+            force = bparams[B_FORCE + 2 * side : B_FORCE + 2 * side + 2] @ normal
+            columns[f"tight_{name}_n"] = int(particles.size)
+            columns[f"tight_{name}_pos"] = float(np.mean(run.pos[particles, axis]))
+            columns[f"tight_{name}_stress"] = float((-force if side == 0 else force) / area)
+        columns["tight_nslide"] = int(bparams[B_NSLIDE])
+        return columns
+
+
+plugin = TightFitting()
+
+__all__ = ["plugin", "TightFitting", "sides_of"]
