@@ -30,9 +30,10 @@ picks, precisely:
    wins, the first on a tie: the cleanest pair of strings.
 
 A string is returned as its particles in order along the periodic
-direction (increasing) and, per particle, the image shift (along the
-periodic direction, an integer) of the next particle of the string, the
-last one's next being the first: consecutive particles are in contact.
+direction (increasing, from its lowest-numbered particle) and, per
+particle, the image shift (along the periodic direction, an integer) of
+the next particle of the string, the last one's next being the first:
+consecutive particles are in contact.
 """
 
 from __future__ import annotations
@@ -143,6 +144,8 @@ def _simple_cycle(visited, total):
     if total < 0:  # run it the other way: increasing along the periodic direction
         vertices = np.concatenate([vertices[:1], vertices[:0:-1]])
         shifts = -shifts[::-1]
+    first = int(np.argmin(vertices))  # a cycle: start at its lowest-numbered particle
+    vertices, shifts = np.roll(vertices, -first), np.roll(shifts, -first)
     cut = len(visited) - len(path)
     return vertices, shifts, cut
 
