@@ -474,3 +474,50 @@ def test_a_periodic_scene_does_not_import_the_plugin():
     code = ("import sys; from oval_core.run import Run; import oval_core.api as api; "
             "sys.exit('oval_plugins.boundary_tight_fitting' in sys.modules)")  # fmt: skip
     assert subprocess.run([sys.executable, "-c", code], cwd=REPO).returncode == 0
+
+
+def test_f_files_after_the_break_carry_the_strip_s_graph(tmp_path):
+    from oval_core.api import particle_graph
+    from oval_core.run import Run
+
+    run = Run(scene([hold(2), hold(2, iflexc=2), hold(2, imicro=1)], writers=["afile"]),
+              out_dir=tmp_path)  # fmt: skip
+    run.run()
+    assert {"Fa003lattice", "Fb003lattice", "Fc003lattice", "Fd003lattice"} <= {
+        p.name for p in tmp_path.iterdir()}  # fmt: skip
+    graph = particle_graph(run)
+    # the strip's graph: every particle a vertex, the seam's contacts gone, the
+    # faces beyond the strings dropped
+    assert graph.n_vertices == run.n and graph.n_edges == 3 * run.n - 2 * ROWS
+    assert graph.euler_characteristic() == 0
+
+
+# ------------------------------------------------------------------ scenes
+def test_the_sample_toml_scene_selects_the_plugin_and_converts_back(tmp_path):
+    from oval_core.api import read_runfile, read_scene_toml
+    from oval_core.run import Run
+
+    toml = REPO / "samples/scenes/TightBiaxial.toml"
+    sc = read_scene_toml(toml)
+    assert sc.plugins["boundary"] == "tight_fitting"
+    assert Run(sc).boundary.name == "tight_fitting"
+    result = oval(["convert", str(toml), "-o", str(tmp_path / "Back")])
+    assert result.exit_code == 0, result.output
+    back = (tmp_path / "Back").read_text().splitlines()
+    sample = (REPO / "samples/runfiles/TightBiaxial").read_text().splitlines()
+    assert back[29:] == sample[29:]  # the path, to the letter
+    assert [s.iflexc for s in read_runfile(tmp_path / "Back")[1]] == [0, 1, 0, 0]
+    # and the RunFile to a scene again
+    result = oval(
+        [
+            "convert",
+            str(REPO / "samples/runfiles/TightBiaxial"),
+            str(REPO / "samples/startfiles/Dcircles_1000"),
+            "-o",
+            str(tmp_path / "t.toml"),
+        ]
+    )
+    assert result.exit_code == 0, result.output
+    again = read_scene_toml(tmp_path / "t.toml")
+    assert [s.iflexc for s in again.segments] == [0, 1, 0, 0]
+    assert Run(again).boundary.name == "tight_fitting"  # chosen by iflexc
