@@ -377,7 +377,7 @@ def circles_scene(iflexc, load):
                           "writers": []})  # fmt: skip
 
 
-@pytest.mark.parametrize("iflexc", [1, 2, 4])
+@pytest.mark.parametrize("iflexc", [1, 2, 3, 4, 5, 10])
 def test_the_energy_balance_stays_at_the_periodic_level(iflexc):
     from oval_core.run import Run
 
