@@ -64,8 +64,11 @@ def assert_round_off(one: dict, many: dict) -> None:
     "startfile, lateral",
     [
         ("Dcircles_1000", "servo"),  # disks; the servo also sums the stiffness per thread
-        ("Dspheres_1800", "fixed"),  # spheres
-        ("Dovals_1000_dense", "fixed"),  # a non-circular shape
+        # each shape is two more kernels to compile (a minute on a cold cache):
+        # the shape call is the same in every thread's range, so these two run
+        # with the slow studies (-m slow)
+        pytest.param("Dspheres_1800", "fixed", marks=pytest.mark.slow),  # spheres
+        pytest.param("Dovals_1000_dense", "fixed", marks=pytest.mark.slow),  # non-circular
     ],
 )
 def test_one_and_two_threads_agree_to_round_off(startfile, lateral):
@@ -143,6 +146,7 @@ def test_a_thread_count_gives_the_same_bits_every_run():
         assert np.array_equal(first[key], second[key]), key
 
 
+@pytest.mark.slow  # a third thread count is a kernel of its own to compile
 def test_more_threads_than_cores_still_agree():
     # three ranges shared out over numba's threads (two on a two-core machine):
     # the bits depend on the count, not on how many threads run them
