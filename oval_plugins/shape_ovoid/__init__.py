@@ -202,6 +202,8 @@ class Ovoid(ShapePlugin):
         params[:, k.P_BOUND] = np.maximum(w, h)
         params[:, k.P_R_MIN] = np.minimum(geo["r_cap"], geo["r_torus"])
         params[:, k.P_HALF_HEIGHT] = h
+        params[:, k.P_INV_R_CAP] = 1.0 / geo["r_cap"]
+        params[:, k.P_INV_R_TORUS] = 1.0 / geo["r_torus"]
         gamma = np.radians(np.asarray(assembly.orientations, dtype=np.float64).reshape(n, -1))
         if gamma.shape[1] == 2:
             orient = axis_quaternion(gamma[:, 0], gamma[:, 1])

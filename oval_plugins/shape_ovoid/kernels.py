@@ -65,7 +65,9 @@ P_COS_BETA = 6  # the caps hold the normals with |n·a| >= cos β
 P_BOUND = 7  # bounding radius max(w, h)
 P_R_MIN = 8  # the smaller of r_cap and r_torus
 P_HALF_HEIGHT = 9  # axial half-height h
-N_PARAMS = 10
+P_INV_R_CAP = 10  # 1/r_cap and 1/r_torus: the curvatures of the meridian arcs
+P_INV_R_TORUS = 11
+N_PARAMS = 12
 # per-contact geometry history: the pair's last unit normal (a warm start) and
 # whether it was a contact's (1) or one that separated the pair (-1; 0: none),
 # then what that solve spent (for OVAL's ``sweep`` column, §11): its torus–torus
@@ -82,10 +84,14 @@ SPAN_SLACK = 1e-10
 FAST_TRIES = 4
 SWEEP_CAP = 40  # torus–torus Newton sweeps before giving up on a start
 SWEEP_TOL = 1e-14  # a Newton step below this (radians) has converged
-# after a full Newton step below this (radians) the normal is left ~ its square
-# (1e-10) from the minimum, and g ~ its fourth power: stop there (a warm start
-# is 1e-6–1e-5 rad from the new normal: one sweep)
-SWEEP_DONE = 1e-5
+# after a full Newton step below this (radians) the normal is left ~ K·step²
+# from the minimum (quadratic convergence; K ~ 1–10 for Table 5's shapes: 1e-8
+# to 1e-7 rad), and g ~ its square (≤ 1e-14 of a radius): stop there. A warm
+# start is 1e-6–1e-4 rad from the new normal, so a touching pair mostly takes
+# one sweep (1e-5 took two: 1.94 sweeps per torus–torus contact against 1.06,
+# and the same chi1, energy residual and peak strength to 5 digits after 2000
+# steps of the prolate sample)
+SWEEP_DONE = 1e-4
 MAX_STEP = 0.5  # radians: the longest Newton step on the sphere
 # a Newton step below this (radians) is taken as the last without a line search
 # (f there from its quadratic model, exact to ~1e-21)
@@ -213,8 +219,9 @@ def torus_torus(nx, ny, nz, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, xi, xj, fl
             return nx, ny, nz, value, sweep - 1, True, ci, cj, si, sj  # a separating normal
         if si2 < 1e-16 or sj2 < 1e-16:
             return nx, ny, nz, value, sweep, False, ci, cj, si, sj  # on an axis: not a torus normal
-        inv_si = 1.0 / si
-        inv_sj = 1.0 / sj
+        inv_sij = 1.0 / (si * sj)  # one division for both reciprocals
+        inv_si = sj * inv_sij
+        inv_sj = si * inv_sij
         ri = xi * inv_si  # x/s
         rj = xj * inv_sj
         ki = -ci * ri
@@ -337,8 +344,8 @@ def _solve(pi, pj, nx, ny, nz, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si, sj)
     the piece pair gave a point, ``qualifies`` when its normal lies in both
     pieces' spans; torus–torus gives n·a and √(1 − (n·a)²) of each body at
     the point (for :func:`_result`), the others 0."""
-    yi, rci, xi, rti, cbi = si
-    yj, rcj, xj, rtj, cbj = sj
+    yi, rci, xi, rti, cbi, _, _ = si
+    yj, rcj, xj, rtj, cbj, _, _ = sj
     sweeps = 0
     ci = cj = sin_i = sin_j = 0.0
     if pi != TORUS and pj != TORUS:  # cap–cap: sphere against sphere
@@ -391,16 +398,6 @@ def _curvature(nx, ny, nz, ax, ay, az, piece, r_cap, r_torus, x_torus, e1x, e1y,
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _excess_curvature(c, s, x_torus, r_torus):
-    """On the torus at n·a = c: the parallel curvature less the meridian's,
-    sin φ/ρ − 1/r_torus = −x_torus/(r_torus ρ), ρ = x_torus + r_torus sin φ,
-    with sin φ = √(1 − c²) (``s``, when known: > 0); and sin φ."""
-    if not s > 0.0:
-        s = math.sqrt(max(0.0, 1.0 - c * c))
-    return -x_torus / (r_torus * (x_torus + r_torus * s)), s
-
-
-@njit(cache=True, inline="always", error_model="numpy")
 def _result(nx, ny, nz, g, pi, pj, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si, sj, ci, cj,
             sin_i, sin_j):  # fmt: skip
     """The contract's tuple for a contact along n with overlap g; c = n·a and
@@ -408,43 +405,63 @@ def _result(nx, ny, nz, g, pi, pj, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si,
     else 0 and computed here.
 
     Each body's curvature tensor in the tangent plane is m I + α t tᵀ (m the
-    meridian's 1/r; α the torus's excess curvature along the parallel, 0 on
-    a cap; t = a × n / sin φ), so with M = m_i + m_j the summed tensor has
-    det K = M² + M (α_i + α_j) + α_i α_j (1 − (t_i·t_j)²), and
-    t_i·t_j = (a_i·a_j − c_i c_j)/(s_i s_j): no tangent basis is needed."""
-    yi, rci, xi, rti, _ = si
-    yj, rcj, xj, rtj, _ = sj
+    meridian's 1/r; α the torus's excess curvature along the parallel,
+    sin φ/ρ − 1/r_torus = −x_torus/(r_torus ρ) with ρ = x_torus + r_torus
+    sin φ the point's distance from the axis, 0 on a cap; t = a × n / sin φ),
+    so with M = m_i + m_j the summed tensor has det K = M² + M (α_i + α_j) +
+    α_i α_j (1 − (t_i·t_j)²), and t_i·t_j = (a_i·a_j − c_i c_j)/(s_i s_j): no
+    tangent basis is needed. The torus's core point x_torus (n − c a)/sin φ
+    and α both come from 1/(sin φ r_torus ρ), and a torus–torus pair takes
+    that of both bodies from one division."""
+    yi, rci, xi, rti, _, ici, iti = si
+    yj, rcj, xj, rtj, _, icj, itj = sj
     if not sin_i > 0.0:
         ci = nx * aix + ny * aiy + nz * aiz
     if not sin_j > 0.0:
         cj = nx * ajx + ny * ajy + nz * ajz
+    # P = sin φ r_torus ρ of each torus body (1 for a cap: no division there)
+    p_i = p_j = 1.0
+    rho_i = rho_j = 0.0  # r_torus ρ
+    if pi == TORUS:
+        if not sin_i > 0.0:
+            sin_i = math.sqrt(max(0.0, 1.0 - ci * ci))
+        rho_i = rti * (xi + rti * sin_i)
+        p_i = sin_i * rho_i
+    if pj == TORUS:
+        if not sin_j > 0.0:
+            sin_j = math.sqrt(max(0.0, 1.0 - cj * cj))
+        rho_j = rtj * (xj + rtj * sin_j)
+        p_j = sin_j * rho_j
+    both = p_i * p_j
+    inv_both = 1.0 / both if both > 0.0 else 0.0
+    d_i = p_j * inv_both  # 1/P_i
+    d_j = p_i * inv_both  # 1/P_j
     alpha_i = alpha_j = 0.0
     if pi != TORUS:
         radius = rci
-        mi = 1.0 / rci
+        mi = ici
         k = yi * pi
         cx, cy, cz = k * aix, k * aiy, k * aiz
     else:
         radius = rti
-        mi = 1.0 / rti
-        alpha_i, sin_i = _excess_curvature(ci, sin_i, xi, rti)
+        mi = iti
+        alpha_i = -xi * sin_i * d_i
         # the core point x_torus (n − c a)/|n − c a|, |n − c a| = sin φ
-        k = xi / sin_i if sin_i > 0.0 else 0.0
+        k = xi * rho_i * d_i  # x_torus/sin φ (0 where sin φ = 0)
         cx, cy, cz = k * (nx - ci * aix), k * (ny - ci * aiy), k * (nz - ci * aiz)
     if pj != TORUS:
-        mj = 1.0 / rcj
+        mj = icj
     else:
-        mj = 1.0 / rtj
-        alpha_j, sin_j = _excess_curvature(cj, sin_j, xj, rtj)
+        mj = itj
+        alpha_j = -xj * sin_j * d_j
     arm = radius - 0.5 * g
     pxi, pyi, pzi = cx + arm * nx, cy + arm * ny, cz + arm * nz
     m = mi + mj
     det = m * m + m * (alpha_i + alpha_j)
     if alpha_i != 0.0 and alpha_j != 0.0:
-        ss = sin_i * sin_j
-        tt = aix * ajx + aiy * ajy + aiz * ajz - ci * cj
-        if ss > 0.0:
-            det += alpha_i * alpha_j * max(0.0, ss * ss - tt * tt) / (ss * ss)
+        # t_i·t_j = tt/(s_i s_j), 1/(s_i s_j) = r_torus,i ρ_i r_torus,j ρ_j/(P_i P_j)
+        tt = (aix * ajx + aiy * ajy + aiz * ajz - ci * cj) * rho_i * rho_j * inv_both
+        det += alpha_i * alpha_j * max(0.0, 1.0 - tt * tt)
     # Hertz's equivalent radius of the relative curvature: 1/√(det K)
     rcurv = 1.0 / math.sqrt(det)
     return (
@@ -497,14 +514,15 @@ def contact_from(params, orient, i, j, bx, by, bz, wx, wy, wz, touched):
 
 @njit(cache=True, inline="always", error_model="numpy")
 def _bodies(params, orient, i, j):
-    """The two axes, the shape tuples (y_cap, r_cap, x_torus, r_torus, cos β)
+    """The two axes, the shape tuples (y_cap, r_cap, x_torus, r_torus, cos β,
+    1/r_cap, 1/r_torus)
     and r_min,i + r_min,j of the pair, as scalars."""
     aix, aiy, aiz = axis_of(orient, i)
     ajx, ajy, ajz = axis_of(orient, j)
     si = (params[i, P_Y_CAP], params[i, P_R_CAP], params[i, P_X_TORUS], params[i, P_R_TORUS],
-          params[i, P_COS_BETA])  # fmt: skip
+          params[i, P_COS_BETA], params[i, P_INV_R_CAP], params[i, P_INV_R_TORUS])  # fmt: skip
     sj = (params[j, P_Y_CAP], params[j, P_R_CAP], params[j, P_X_TORUS], params[j, P_R_TORUS],
-          params[j, P_COS_BETA])  # fmt: skip
+          params[j, P_COS_BETA], params[j, P_INV_R_CAP], params[j, P_INV_R_TORUS])  # fmt: skip
     return aix, aiy, aiz, ajx, ajy, ajz, si, sj, params[i, P_R_MIN] + params[j, P_R_MIN]
 
 

@@ -112,9 +112,8 @@ def rotate_ovoid(orient, omega, torque, inertia, coef, dt, wx, wy, wz, fixed):
     for i in range(orient.shape[0]):
         w, x, y, z = orient[i, 0], orient[i, 1], orient[i, 2], orient[i, 3]
         m = _matrix(w, x, y, z)
-        i1, i2, i3 = inertia[i, 0], inertia[i, 1], inertia[i, 2]
-        # one reciprocal per moment: the divisions were most of a body's time
-        inv1, inv2, inv3 = 1.0 / i1, 1.0 / i2, 1.0 / i3
+        i1, i3 = inertia[i, 0], inertia[i, 2]  # a symmetric top: I2 = I1
+        inv1, inv3 = 1.0 / i1, 1.0 / i3
         ox, oy, oz = omega[i, 0], omega[i, 1], omega[i, 2]
         # body components (Rᵀ v) of ω and of the mean-field spin
         bx = m[0] * ox + m[3] * oy + m[6] * oz
@@ -130,7 +129,7 @@ def rotate_ovoid(orient, omega, torque, inertia, coef, dt, wx, wy, wz, fixed):
             orient[i, 0], orient[i, 1] = w * norm, x * norm
             orient[i, 2], orient[i, 3] = y * norm, z * norm
             omega[i, 0], omega[i, 1], omega[i, 2] = wx, wy, wz
-            kinetic += 0.5 * (i1 * fx * fx + i2 * fy * fy + i3 * fz * fz)
+            kinetic += 0.5 * (i1 * (fx * fx + fy * fy) + i3 * fz * fz)
             continue
         else:
             tx, ty, tz = torque[i, 0], torque[i, 1], torque[i, 2]
@@ -138,25 +137,28 @@ def rotate_ovoid(orient, omega, torque, inertia, coef, dt, wx, wy, wz, fixed):
             qy = m[1] * tx + m[4] * ty + m[7] * tz
             qz = m[2] * tx + m[5] * ty + m[8] * tz
             eta = coef[i, 5]
-            # I_k ω'_k = I_k ω_k + T_k dt − η dt (ω_mid,k − w_k): implicit per axis
-            half = 0.5 * eta * dt
-            c = half * inv1
-            nx = fx + ((bx - fx) * (1.0 - c) + qx * dt * inv1) / (1.0 + c)
-            c = half * inv2
-            ny = fy + ((by - fy) * (1.0 - c) + qy * dt * inv2) / (1.0 + c)
-            c = half * inv3
+            # I_k ω'_k = I_k ω_k + T_k dt − η dt (ω_mid,k − w_k): implicit per
+            # axis, ω'_k = w_k + (ω_k − w_k)(1 − c)/(1 + c) + T_k dt/(I_k (1 + c)),
+            # c = η dt/(2 I_k); both transverse axes share I_t
+            c = 0.5 * eta * dt * inv1
+            d = 1.0 / (1.0 + c)
+            a1 = (1.0 - c) * d
+            a2 = dt * inv1 * d
+            nx = fx + (bx - fx) * a1 + qx * a2
+            ny = fy + (by - fy) * a1 + qy * a2
+            c = 0.5 * eta * dt * inv3
             nz = fz + ((bz - fz) * (1.0 - c) + qz * dt * inv3) / (1.0 + c)
             mx = 0.5 * (bx + nx) - fx
             my = 0.5 * (by + ny) - fy
             mz = 0.5 * (bz + nz) - fz
             dissipated += eta * (mx * mx + my * my + mz * mz) * dt
         ax, ay, az = 0.5 * (bx + nx), 0.5 * (by + ny), 0.5 * (bz + nz)
-        kinetic += 0.5 * (i1 * ax * ax + i2 * ay * ay + i3 * az * az)
-        w, x, y, z, lx, ly, lz = _free_top(w, x, y, z, i1 * nx, i2 * ny, i3 * nz, inv1, inv3,
+        kinetic += 0.5 * (i1 * (ax * ax + ay * ay) + i3 * az * az)
+        w, x, y, z, lx, ly, lz = _free_top(w, x, y, z, i1 * nx, i1 * ny, i3 * nz, inv1, inv3,
                                            dt)  # fmt: skip
         orient[i, 0], orient[i, 1], orient[i, 2], orient[i, 3] = w, x, y, z
         m = _matrix(w, x, y, z)
-        bx, by, bz = lx * inv1, ly * inv2, lz * inv3
+        bx, by, bz = lx * inv1, ly * inv1, lz * inv3
         omega[i, 0] = m[0] * bx + m[1] * by + m[2] * bz
         omega[i, 1] = m[3] * bx + m[4] * by + m[5] * bz
         omega[i, 2] = m[6] * bx + m[7] * by + m[8] * bz
