@@ -39,7 +39,8 @@ along them a particle is held while the force needed stays within
 found again in the present topology (0: never). The boundary's work on the
 motion relative to the mean field (the membrane, the holding and friction
 forces) is counted in work1t, so the energy balance closes as with periodic
-sides. A restart of a tight-fitting run is refused.
+sides. A C-file restart or ``--resume`` continues a broken cell bit for
+bit (``restart_arrays``: the kernel's bparams).
 """
 
 from __future__ import annotations
@@ -70,7 +71,7 @@ from .kernels import (
     P_SIZE,
     P_VEL,
 )
-from .strings import cut_strings, find_strings, membrane_area
+from .strings import Strings, cut_strings, find_strings, membrane_area
 
 KEY = "boundary.tight_fitting"
 SIDES = {0: "x1 faces (left and right)", 1: "x2 faces (bottom and top)"}
@@ -110,13 +111,8 @@ class TightFitting(BoundaryPlugin):
                 "tight-fitting boundaries do not combine with; set nplatn = 0",
                 file=where, field="nplatn",
             )  # fmt: skip
-        if scene.restart is not None:
-            raise InputError(
-                "a restart of a run with tight-fitting boundaries is not supported: the C-file "
-                "does not keep the boundary strings; start from the D- or E-file and repeat the "
-                "path", file=scene.restart.get("path", where), field="istart",
-            )  # fmt: skip
-        axis = None
+        saved = self._saved(run)
+        axis = int(saved[B_AXIS]) if saved is not None else None
         for segment in scene.segments:
             sides = sides_of(segment.iflexc)
             if sides is None:
@@ -135,9 +131,10 @@ class TightFitting(BoundaryPlugin):
                                  "(manual §8.2.8)", file=where, line=segment.line,
                                  field="iflexc")  # fmt: skip
             if axis is not None and sides[0] != axis:
+                made = "the C-file's run" if saved is not None else "an earlier segment"
                 raise InputError(
                     f"iflexc = {segment.iflexc} asks for tight-fitting boundaries on the "
-                    f"{SIDES[sides[0]]}, but an earlier segment made them on the {SIDES[axis]}; "
+                    f"{SIDES[sides[0]]}, but {made} made them on the {SIDES[axis]}; "
                     "the periodic cell is broken once (a later segment gives 0 or a digit on "
                     "the same sides)", file=where, line=segment.line, field="iflexc",
                 )  # fmt: skip
@@ -155,8 +152,54 @@ class TightFitting(BoundaryPlugin):
                              field="ncownt")  # fmt: skip
 
     def parameters(self, run) -> np.ndarray:
-        """Periodic until the break (see :mod:`.kernels` for the layout)."""
+        """Periodic until the break (see :mod:`.kernels` for the layout); a
+        restart's C-file gives the broken state back (:meth:`restore_arrays`)."""
         return np.zeros(B_HEADER)
+
+    @staticmethod
+    def _saved(run) -> np.ndarray | None:
+        """The bparams of a broken cell that a restart's C-file holds, or None."""
+        restart = run.scene.restart
+        saved = (restart or {}).get("boundary_arrays", {}).get("bparams")
+        return saved if saved is not None and saved[B_ACTIVE] else None
+
+    def periodic_axes(self, run) -> np.ndarray:
+        periodic = np.ones(3, dtype=np.int64)
+        saved = self._saved(run)
+        if saved is not None:
+            periodic[int(saved[B_AXIS])] = 0  # the C-file's cell was broken
+        return periodic
+
+    # ------------------------------------------------------------ restarts
+    def restart_arrays(self, run) -> dict:
+        """Once the cell is broken: ``bparams`` (the strings, the mode, the
+        membrane's stress, the booked work and the kernel's per-particle
+        memory) and ``since`` (steps since the strings were found); nothing
+        before, so a periodic C-file restarts any periodic run."""
+        if not run.bparams[B_ACTIVE]:
+            return {}
+        return {"bparams": run.bparams.copy(),
+                "since": np.array([float(getattr(run, "tight_since", 0))])}  # fmt: skip
+
+    def restore_arrays(self, run, arrays: dict) -> None:
+        saved = arrays.get("bparams")
+        if saved is None or not saved[B_ACTIVE]:
+            return
+        run.bparams = np.ascontiguousarray(saved, dtype=np.float64).copy()
+        run.periodic[int(saved[B_AXIS])] = 0
+        run.tight_since = int(arrays.get("since", np.zeros(1))[0])
+        run.tight_strings = self._strings_of(run.bparams)
+
+    @staticmethod
+    def _strings_of(bparams) -> Strings:
+        """The strings a bparams holds (for outputs after a restart)."""
+        blocks = bparams[B_HEADER:].reshape(-1, P_SIZE)
+        nlow = int(bparams[B_NLOW])
+        particles = blocks[:, P_PARTICLE].astype(np.int64)
+        shifts = blocks[:, P_SHIFT].astype(np.int64)
+        return Strings(axis=int(bparams[B_AXIS]), low=particles[:nlow], low_shift=shifts[:nlow],
+                       high=particles[nlow:], high_shift=shifts[nlow:],
+                       wrap=np.zeros(0, dtype=np.int64), offset=0.0, outside=0, cut=0)  # fmt: skip
 
     # ------------------------------------------------------------ the break
     @hookimpl

@@ -521,3 +521,108 @@ def test_the_sample_toml_scene_selects_the_plugin_and_converts_back(tmp_path):
     again = read_scene_toml(tmp_path / "t.toml")
     assert [s.iflexc for s in again.segments] == [0, 1, 0, 0]
     assert Run(again).boundary.name == "tight_fitting"  # chosen by iflexc
+
+
+# ------------------------------------------------------------------ restarts
+def restart_scene(sc, path, segments):
+    """``sc`` continued from the C-file ``path`` (istart = 3) on ``segments``."""
+    from oval_core.formats.restart import read_cfile
+
+    restart = read_cfile(path)
+    return Scene(name=sc.name + "Rest", params=sc.params, segments=segments,
+                 assembly=restart["assembly"], plugins=dict(sc.plugins),
+                 restart=restart)  # fmt: skip
+
+
+def whole_state(run) -> dict:
+    from oval_core.formats.restart import STATE_ARRAYS
+
+    return {name: getattr(run, name).copy() for name in STATE_ARRAYS + ("bparams", "H0")}
+
+
+@pytest.mark.parametrize("mode", [1, 4])
+def test_a_c_file_restarts_a_broken_cell_bit_for_bit(tmp_path, mode):
+    """Break, C-file, restart on the loading segment == one run, every state
+    array to the bit; the restart is periodic only where the C-file's was."""
+    from oval_core.run import Run
+
+    def path(iflexc=0):
+        rate = (0.0, -2.0e-5, 0.0, 1.0e-5, 0.0, 0.0)
+        return [hold(2), hold(20, iflexc=mode, idump=1),
+                hold(100, icontr="100000", rate=rate, iflexc=iflexc)]  # fmt: skip
+
+    sc = scene(path(), ncownt=30)
+    whole = Run(sc, out_dir=tmp_path / "whole")
+    whole.run()
+    dumped = tmp_path / "whole" / "C002-lattice"
+    # the restart's path says which boundary goes on (iflexc repeated, as for walls)
+    with pytest.raises(InputError, match="boundary.tight_fitting"):
+        Run(restart_scene(sc, dumped, path()[2:]))
+    rest = Run(restart_scene(sc, dumped, path(iflexc=mode)[2:]), out_dir=tmp_path / "rest")
+    assert rest.periodic.tolist()[:2] == [0, 1]
+    assert rest.tight_strings.low.tolist() == whole.tight_strings.low.tolist()
+    rest.run()
+    a, b = whole_state(whole), whole_state(rest)
+    for name in a:
+        assert np.array_equal(a[name], b[name]), name
+    assert rest.last_record["extra"] == whole.last_record["extra"]
+
+
+def test_a_periodic_c_file_breaks_later_as_the_restart_s_path_says(tmp_path):
+    from oval_core.run import Run
+
+    sc = scene([hold(2, idump=1), hold(2, iflexc=2)])
+    Run(sc, out_dir=tmp_path / "whole").run()
+    rest = Run(restart_scene(sc, tmp_path / "whole" / "C001-lattice", [hold(2, iflexc=2)]),
+               out_dir=tmp_path / "rest")  # fmt: skip
+    assert rest.periodic.tolist()[:2] == [1, 1]
+    rest.run()
+    assert rest.periodic.tolist()[:2] == [0, 1] and rest.bparams[B_MODE] == 2
+
+
+class Stop:
+    """Stops the run at output record ``at`` as Ctrl-C does."""
+
+    def __init__(self, at):
+        self.at = at
+
+    @hookimpl(trylast=True)
+    def oval_output(self, run, record):
+        if record["iout"] == self.at:
+            run._interrupted = "SIGINT"
+
+
+def test_a_broken_run_stopped_mid_segment_resumes_bit_for_bit(tmp_path, monkeypatch):
+    from oval_core.cli import load_scene, resume_scene
+    from oval_core.formats.dfile import write_dfile
+    from oval_core.formats.runfile import write_runfile
+    from oval_core.run import Run
+
+    monkeypatch.chdir(tmp_path)
+    rate = (0.0, -2.0e-5, 0.0, 0.0, 0.0, 0.0)
+    segments = [hold(2), hold(20, iflexc=1), Segment(icontr="100000", defrat=rate, igoal=70,
+                                                      finalv=100.0, ipts=10)]  # fmt: skip
+    sc = scene(segments, ncownt=15)
+    write_runfile(tmp_path / "RunTight", sc.params, sc.segments)
+    write_dfile(tmp_path / "Dlattice", sc.assembly)
+
+    def legacy():
+        loaded = load_scene("RunTight", "Dlattice")
+        loaded.plugins["writers"] = ["afile", "bfile"]
+        return loaded
+
+    whole = Run(legacy(), out_dir=tmp_path / "whole")
+    whole.run()
+    first = Run(legacy(), out_dir=tmp_path / "stopped")
+    first.registry.manager.register(Stop(at=12))
+    assert first.run()["stopped"].startswith("interrupted")
+    assert first.istep == 3 and first.bparams[B_ACTIVE] == 1.0  # inside the loading
+    resumed, folder = resume_scene("stopped")
+    again = Run(resumed, out_dir=folder)
+    assert again.run()["stopped"] is None
+    a, b = whole_state(whole), whole_state(again)
+    for name in a:
+        assert np.array_equal(a[name], b[name]), name
+    for entry in ("ARunTight.txt", "BRunTight"):
+        assert (tmp_path / "stopped" / entry).read_text() == (
+            tmp_path / "whole" / entry).read_text(), entry  # fmt: skip
