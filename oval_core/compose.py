@@ -146,6 +146,9 @@ class KernelPlan:
     geometry_history: int = 0
     #: the first of those columns in the contact history block (after the model's)
     geometry_column: int = -1
+    #: contact points per pair the shape declares (1: its ``pair_contact``);
+    #: K > 1 composes its ``pair_contact_point`` over a list of K entries per pair
+    contact_points: int = 1
     #: threads of the pair and integration stages, a compile-time constant:
     #: 1 is the plain serial kernel; more split the particles into THREADS
     #: ranges with per-thread force buffers (the same bits for a given count)
@@ -177,6 +180,8 @@ class KernelPlan:
         geometry = int(self.geometry_history) if self.geometry_history > 0 else 0
         geometry_column = int(self.geometry_column) if geometry else -1
         history = self.shape if geometry else "oval_core.kernels.null_stages"
+        points = max(1, int(self.contact_points))
+        point = self.shape if points > 1 else "oval_core.kernels.null_stages"
         threads = max(1, int(self.threads))
         # one thread sums no buffers: the flag means nothing there, one kernel
         boundary_forces = bool(self.boundary_forces) or threads == 1
@@ -186,6 +191,7 @@ class KernelPlan:
             f"from {self.shape} import pair_contact\n"
             f"from {gap} import pair_gap\n"
             f"from {history} import pair_contact_history\n"
+            f"from {point} import pair_contact_point\n"
             f"from {self.contact} import contact_force, reset_history\n"
             f"from {body} import body_forces\n"
             f"{walls}"
@@ -200,6 +206,7 @@ class KernelPlan:
             f"BOND_COLUMN = {bond}  # the history column > 0 while bonded (-1: none)\n"
             f"GEOMETRY_HISTORY = {geometry}  # the shape's per-contact geometry columns\n"
             f"GEOMETRY_COLUMN = {geometry_column}  # the first of them in the history block\n"
+            f"CONTACT_POINTS = {points}  # contact points per pair (entries per pair in the list)\n"
             f"THREADS = {threads}  # threads of the pair and integration stages\n"
             f"BOUNDARY_FORCES = {boundary_forces}  # the boundary stage uses the forces\n"
             "# --- end of composed imports ---\n"
@@ -273,12 +280,30 @@ def _spec_or_none(name: str):
         return None
 
 
+#: the pair stage's geometry call, which a multi-point shape's replaces
+_POINT_CALL = "pair_contact(params, orient, i, j, bx, by, bz)\n"
+_POINT_MARK = "(POINT_CALL)\n"
+
+
 def kernel_source(plan: KernelPlan) -> str:
-    """The text of the composed module."""
+    """The text of the composed module.
+
+    For a shape with ``contact_points`` K > 1 the pair stage's call of
+    ``pair_contact`` (the line after the template's POINT_CALL mark) becomes
+    a call of the shape's ``pair_contact_point`` for the entry's point; a
+    one-point shape's kernel is the template's, byte for byte."""
     template = _module_source("oval_core.kernels.step_template")
     source, count = _BLOCK.subn(plan.imports(), template)
     if count != 1:
         raise PluginError("the kernel template lost its import block")
+    if plan.contact_points > 1:
+        mark = source.find(_POINT_MARK)
+        call = source.find(_POINT_CALL, mark)
+        if mark < 0 or call < 0 or source.count(_POINT_MARK) != 1:
+            raise PluginError("the kernel template lost its POINT_CALL mark")
+        point = ("pair_contact_point(params, orient, i, j, bx, by, bz,"
+                 " (e - start[i]) % CONTACT_POINTS)\n")  # fmt: skip
+        source = source[:call] + point + source[call + len(_POINT_CALL) :]
     return source
 
 
@@ -364,6 +389,8 @@ def _check_stage_functions(plan: KernelPlan, owners: dict[str, str]) -> None:
         wanted.append((plan.shape, "shape-gap", ("pair_gap",)))
     if plan.geometry_history > 0:
         wanted.append((plan.shape, "shape", ("pair_contact_history",)))
+    if plan.contact_points > 1:
+        wanted.append((plan.shape, "shape", ("pair_contact_point",)))
     for module, kind, names in wanted:
         if not module:
             continue

@@ -43,6 +43,20 @@ orient, i, j, bx, by, bz, hist, e, column)``
     a new contact starts with zeros; restart files carry them. Shapes that
     declare none compile exactly as without it.
 
+Shape, with several contact points per pair — ``pair_contact_point(params,
+orient, i, j, bx, by, bz, point)``
+    For a shape whose ``contact_points`` is K > 1 (flat sides: two points
+    where two sides lie against each other): point ``point`` (0 ≤ point < K)
+    of the pair, the same 12-tuple as ``pair_contact``, ``touching`` False
+    for a point not in contact now. Each point is a contact of its own: its
+    own history row, flag, force, stress and energy, and its own row in
+    F-files (the pair repeated, in point order). A point must keep its
+    identity while it lasts (the same end of the same side), since its
+    tangential history is carried from step to step. The kernel calls it
+    instead of ``pair_contact``; a one-point shape's kernel is unchanged.
+    Not combined with a contact model's reach or a ``geometry_history``; a
+    wall contact stays one point per particle and wall.
+
 Shape, against a rigid wall — ``wall_contact(params, orient, i, nx, ny, nz,
 distance)``
     ``n`` is the wall's unit normal pointing into the assembly and
@@ -196,6 +210,10 @@ class ShapePlugin:
     #: G > 0 the kernel module provides ``pair_contact_history`` and the
     #: kernel calls it instead of ``pair_contact`` (see the module docstring)
     geometry_history = 0
+    #: contact points per pair, K (1: ``pair_contact``); K > 1: the kernel
+    #: module provides ``pair_contact_point`` and each point is a contact of
+    #: its own (see the module docstring)
+    contact_points = 1
     #: number of columns of a particle line in the D-file: the shape's own
     #: numbers, the centre (dim numbers), the orientation numbers
     dfile_columns = 0

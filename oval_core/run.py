@@ -472,6 +472,7 @@ class Run:
         self.mparams = np.ascontiguousarray(mparams, dtype=np.float64)
         # a contact model's reach widens the neighbour search: pairs within it are candidates
         self.reach = contact_reach(self.contact, self.mparams)
+        self._check_contact_points()
         self.skin = self.params.sep * float(self.radius.min()) + self.reach
         # the smallest cell width must exceed one particle diameter, or a
         # particle would touch itself
@@ -647,6 +648,7 @@ class Run:
             if getattr(self.contact, "bond_column", None) is not None else -1,
             geometry_history=self.geometry_history,
             geometry_column=self.geometry_column,
+            contact_points=self.contact_points,
             threads=self.threads,
             boundary_forces=bool(getattr(self.boundary, "touches_forces", True)),
         )
@@ -770,6 +772,11 @@ class Run:
             if count <= capacity:
                 break
             capacity = int(count * 1.3) + 16
+        points = self.contact_points
+        if points > 1:
+            # each pair once per contact point, in a row (the kernel's point index)
+            start, nb_j, nb_k, count = neighbours.repeat_points(start, nb_j, nb_k, count, points)
+            capacity = count
         # the model's history columns, the shape's geometry history (if any),
         # then the core's column of the energy each contact has dissipated by sliding
         width = self.contact.history_size + self.geometry_history + 1
@@ -778,7 +785,7 @@ class Run:
         if not first:
             neighbours.transfer_history(
                 self.start, self.nb_j, self.nb_k, self.hist, self.cflag,
-                start, nb_j, nb_k, hist, cflag,
+                start, nb_j, nb_k, hist, cflag, points,
             )  # fmt: skip
         self.start, self.nb_j, self.nb_k, self.hist, self.cflag = start, nb_j, nb_k, hist, cflag
         self.cfn = np.zeros(capacity)
@@ -878,6 +885,32 @@ class Run:
     def geometry_history(self) -> int:
         """Columns of per-contact geometry history the shape keeps in ``hist``."""
         return int(getattr(self.shape, "geometry_history", 0) or 0)
+
+    @property
+    def contact_points(self) -> int:
+        """Contact points per pair the shape declares (entries per pair in the
+        candidate list; 1 for the built-in shapes)."""
+        return int(getattr(self.shape, "contact_points", 1) or 1)
+
+    def _check_contact_points(self) -> None:
+        """Refuse what a multi-point shape cannot be combined with: a contact
+        model with a reach (its gap geometry is one point per pair) and a
+        geometry history (kept per pair, not per point)."""
+        points = getattr(self.shape, "contact_points", 1)
+        key = f"shape.{getattr(self.shape, 'name', '?')}"
+        if isinstance(points, bool) or not isinstance(points, int) or points < 1:
+            raise PluginError(f"{key}: contact_points must be a whole number >= 1, got {points!r}")
+        if points == 1:
+            return
+        if self.reach > 0.0:
+            raise PluginError(
+                f"{key} has {points} contact points per pair, but contact.{self.contact.name} "
+                "acts across a gap (it declares a reach), whose geometry is one point per pair; "
+                "choose a contact model without a reach"
+            )
+        if self.geometry_history > 0:
+            raise PluginError(f"{key}: a shape with contact_points > 1 cannot keep a "
+                              "geometry_history (it is kept per pair, not per point)")  # fmt: skip
 
     @property
     def geometry_column(self) -> int:

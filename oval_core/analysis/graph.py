@@ -693,6 +693,12 @@ def particle_graph(
     shift = np.asarray(table["shift"], dtype=np.int64)
     branch_all = np.asarray(table["branch"], dtype=np.float64)
     n_rows = int(i.size)
+    # a shape with several contact points per pair lists the pair once per
+    # point: the graph has one edge per pair (its first row)
+    pair_rows = _first_row_of_each_pair(i, j, shift)
+    if pair_rows is not None:
+        i, j, shift = i[pair_rows], j[pair_rows], shift[pair_rows]
+        branch_all = branch_all[pair_rows]
     wall_arrays = {}
     if walls is not None and np.asarray(walls["plane"]).shape[0]:
         v1, v2, branch, rows, excluded, wall_arrays = _walled_edges(
@@ -764,10 +770,24 @@ def particle_graph(
                 break
     if platens is not None and not wall_arrays and np.any(platens):
         face, heads = _drop_winding_faces(face, heads, branch)
+    if pair_rows is not None:
+        rows = pair_rows[rows]
     return Graph(n=n, n_rows=n_rows, rows=rows, v1=v1, v2=v2, branch=branch,
                  f1=face[0::2].copy(), f2=face[1::2].copy(), p1=p1, p2=p2, hv=hv,
                  hf=np.array(heads, dtype=np.int64), excluded=excluded, cell=cell,
                  solid_area=solid_area, _cw=cw, **wall_arrays)  # fmt: skip
+
+
+def _first_row_of_each_pair(i, j, shift):
+    """The first row of each pair (i, j, image shift), in table order, when
+    some pair has several rows (several contact points); None when none has."""
+    if i.size < 2:
+        return None
+    keys = np.column_stack([i, j, shift.reshape(i.size, -1)])
+    _, first = np.unique(keys, axis=0, return_index=True)
+    if first.size == i.size:
+        return None
+    return np.sort(first)
 
 
 def _drop_winding_faces(face, heads, branch):

@@ -178,13 +178,38 @@ def find_pairs(pos, H, bound_r, skin, dim, start, nb_j, nb_k, periodic):
 
 
 @njit(cache=True)
-def transfer_history(old_start, old_j, old_k, old_hist, old_flag, start, nb_j, nb_k, hist, flag):
+def repeat_points(start, nb_j, nb_k, count, points):
+    """The candidate list with each pair repeated ``points`` times in a row,
+    for a shape with up to that many contact points per pair: entry
+    ``start[i] + points·q + k`` is point k of the q-th pair of i. Returns
+    (start, nb_j, nb_k, count) of the new list (the arrays sized to it)."""
+    n = start.shape[0] - 1
+    new_start = np.empty(n + 1, dtype=np.int64)
+    new_j = np.empty(count * points, dtype=np.int64)
+    new_k = np.empty((count * points, 3), dtype=np.int64)
+    for i in range(n + 1):
+        new_start[i] = start[i] * points
+    for e in range(count):
+        for k in range(points):
+            f = e * points + k
+            new_j[f] = nb_j[e]
+            new_k[f, 0], new_k[f, 1], new_k[f, 2] = nb_k[e, 0], nb_k[e, 1], nb_k[e, 2]
+    return new_start, new_j, new_k, count * points
+
+
+@njit(cache=True)
+def transfer_history(old_start, old_j, old_k, old_hist, old_flag, start, nb_j, nb_k, hist, flag,
+                     points=1):  # fmt: skip
     """Carry each contact's history from the old list to the new one by its
-    key (i, j, k); entries that are new start with zero history."""
+    key (i, j, k) — and, for a list of ``points`` entries per pair
+    (:func:`repeat_points`), its point; entries that are new start with zero
+    history."""
     n = start.shape[0] - 1
     width = hist.shape[1]
     for i in range(n):
         for e in range(start[i], start[i + 1]):
+            if points > 1 and (e - start[i]) % points != 0:
+                continue  # the pair's other points follow its first (below)
             j = nb_j[e]
             found = -1
             for o in range(old_start[i], old_start[i + 1]):
@@ -196,11 +221,13 @@ def transfer_history(old_start, old_j, old_k, old_hist, old_flag, start, nb_j, n
                 ):
                     found = o
                     break
-            if found >= 0:
-                for h in range(width):
-                    hist[e, h] = old_hist[found, h]
-                flag[e] = old_flag[found]
-            else:
-                for h in range(width):
-                    hist[e, h] = 0.0
-                flag[e] = 0
+            # a pair's points are consecutive in both lists: the first match is point 0
+            for k in range(points):
+                if found >= 0:
+                    for h in range(width):
+                        hist[e + k, h] = old_hist[found + k, h]
+                    flag[e + k] = old_flag[found + k]
+                else:
+                    for h in range(width):
+                        hist[e + k, h] = 0.0
+                    flag[e + k] = 0

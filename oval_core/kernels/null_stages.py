@@ -1,7 +1,7 @@
 """Empty stages, composed when a scene selects no plugin for them.
 
 The composed kernel does not even call them (``HAS_BODY``, ``HAS_WALLS`` and
-``HAS_REACH`` are False, ``GEOMETRY_HISTORY`` 0), so a scene without body
+``HAS_REACH`` are False, ``GEOMETRY_HISTORY`` 0, ``CONTACT_POINTS`` 1), so a scene without body
 forces or walls pays nothing for those stages; they exist so that the
 composed module's names are always defined.
 """
@@ -36,4 +36,10 @@ def pair_gap(params, orient, i, j, bx, by, bz):
 @njit(cache=True)
 def pair_contact_history(params, orient, i, j, bx, by, bz, hist, e, column):
     """No geometry history: never called (the shape's ``pair_contact`` is)."""
+    return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+
+
+@njit(cache=True)
+def pair_contact_point(params, orient, i, j, bx, by, bz, point):
+    """One contact point per pair: never called (the shape's ``pair_contact`` is)."""
     return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0

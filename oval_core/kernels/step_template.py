@@ -97,9 +97,9 @@ from oval_core.kernels.slots import (
 # --- composed imports: replaced per scene by oval_core.compose ---
 # rotate, contact_force, reset_history, pair_contact, pair_gap, branch_vector,
 # boundary_interactions, wall_planes, wall_contact, body_forces, cell_rate,
-# pair_contact_history,
+# pair_contact_history, pair_contact_point,
 # DIM, HAS_BODY, HAS_WALLS, HAS_REACH, PERSISTENT_HISTORY, BOND_COLUMN,
-# GEOMETRY_HISTORY, GEOMETRY_COLUMN, THREADS, BOUNDARY_FORCES
+# GEOMETRY_HISTORY, GEOMETRY_COLUMN, CONTACT_POINTS, THREADS, BOUNDARY_FORCES
 # --- end of composed imports ---
 
 # IEEE-safe fast-math: allow contraction and reassociation, keep NaN/Inf
@@ -216,6 +216,14 @@ def pair_contacts(p, c, cell, mparams, fpar, acc, L, need_stiff, need_balance, r
     pair, or one the model marks bonded (history column BOND_COLUMN > 0),
     is a contact: flagged, counted (ntacts, chi1's mean force, the mean
     overlap) and listed. A pair beyond the reach loses its history.
+
+    With a shape of CONTACT_POINTS = K > 1 the neighbour list holds each
+    pair K times in a row (:func:`oval_core.kernels.neighbours.repeat_points`)
+    and entry e is its point (e − start[i]) mod K: compose writes the shape's
+    ``pair_contact_point`` call in place of ``pair_contact``'s (the line after
+    POINT_CALL; a branch here, even one numba prunes, changes the one-point
+    kernel's machine code and its last bits). Each point has its own flag,
+    history, force, stress and energy, so ntacts counts contact points.
     """
     H = matmul3(cell.F, cell.H0)
     hcell = (H[0, 0], H[0, 1], H[0, 2], H[1, 0], H[1, 1], H[1, 2], H[2, 0], H[2, 1], H[2, 2])
@@ -291,6 +299,7 @@ def pair_range(p, c, hcell, lg, mparams, fpar, need_stiff, need_balance, record,
                                              GEOMETRY_COLUMN)
                     )  # fmt: skip
                 else:
+                    # compose puts a multi-point shape's pair_contact_point here (POINT_CALL)
                     touching, overlap, nx, ny, nz, aix, aiy, aiz, ajx, ajy, ajz, rcurv = (
                         pair_contact(params, orient, i, j, bx, by, bz)
                     )

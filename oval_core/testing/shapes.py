@@ -479,6 +479,136 @@ def check_arms_and_normal(spec: ShapeSpec) -> None:
     _require_some(spec, prop, checked)
 
 
+def _points_kernel(plugin):
+    return getattr(importlib.import_module(plugin.kernel_module), "pair_contact_point", None)
+
+
+def _side_by_side_poses(spec: ShapeSpec, count: int = 24):
+    """2D poses of two bodies turned alike (or by a half turn) and pressed
+    together along i's body-frame y axis, offset a little along its x axis:
+    where the long sides of elongated flat-sided bodies (their length along
+    body x, as the built-in shapes have it) lie against each other."""
+    rng = np.random.default_rng(spec.seed + 6)
+    for q in range(count):
+        body = spec.sample(rng)
+        data = spec.plugin.build(body)
+        base = [np.asarray(spec.outline(body, k), dtype=np.float64) for k in (0, 1)]
+        orient = np.array(data.orient, dtype=np.float64, copy=True)
+        orient[0] = _random_orient(rng, 2)
+        orient[1] = _turn(orient[0], 2, math.pi * (q % 2) + rng.choice([0.0, 1e-4]))
+        rot = [_matrix(orient[k], 2) for k in (0, 1)]
+        pose = Pose(data=data, params=np.array(data.params, dtype=np.float64), orient=orient,
+                    b=np.zeros(3), scale=min(ref.inradius(p) for p in base))  # fmt: skip
+        pose.world_i = np.ascontiguousarray(base[0] @ rot[0].T)
+        pose.world_j = np.ascontiguousarray(base[1] @ rot[1].T)
+        side = rot[0][:, 1] * (1.0 if q % 4 < 2 else -1.0)
+        along = rot[0][:, 0]
+        reach = np.max(pose.world_i @ side) + np.max(-(pose.world_j @ side))
+        offset = rng.uniform(-0.2, 0.2) * float(np.ptp(pose.world_i @ along))
+        pose.b[:2] = (reach - rng.uniform(0.01, 0.2) * pose.scale) * side + offset * along
+        yield pose
+
+
+@check("shape")
+def check_contact_points(spec: ShapeSpec) -> None:
+    """A shape with ``contact_points`` K > 1 (flat sides): over every pose,
+    ``pair_contact_point`` gives K results of the contract's form; some point
+    touches exactly when ``pair_contact`` does, none deeper than its overlap
+    and the deepest as deep; each touching point has a positive overlap and
+    rcurv, a unit normal and arms to one contact point (a_i − a_j = b); a
+    rigid motion of both bodies turns every point with them and keeps which
+    point is which (a point's tangential history follows its index). Some
+    poses must touch at two points or more. Nothing to check for K = 1."""
+    prop = "contact points"
+    points = int(getattr(spec.plugin, "contact_points", 1) or 1)
+    if points == 1:
+        return
+    kernel = _points_kernel(spec.plugin)
+    if not callable(kernel):
+        raise spec.fail(prop, f"contact_points = {points}, but the kernel module "
+                              f"{spec.plugin.kernel_module} has no pair_contact_point")  # fmt: skip
+    rng = np.random.default_rng(spec.seed + 5)
+    dim = spec.dim
+    several = 0
+    poses = list(spec.poses())
+    if dim == 2 and spec.outline is not None:
+        poses += list(_side_by_side_poses(spec))
+    for index, pose in enumerate(poses):
+        one = pose.contact(spec.plugin)
+        where = f"pose {index}" if index < len(spec.poses()) else "side-by-side pose"
+
+        def at(k, pose=pose, b=None, orient=None):
+            b = pose.b if b is None else b
+            orient = pose.orient if orient is None else orient
+            return kernel(pose.params, orient, 0, 1, float(b[0]), float(b[1]), float(b[2]), k)
+
+        results = [at(k) for k in range(points)]
+        touching = [r for r in results if r[0]]
+        if bool(touching) != bool(one[0]):
+            raise spec.fail(prop, f"{where}: pair_contact touching is {bool(one[0])}, but "
+                                  f"{len(touching)} of its {points} points touch")  # fmt: skip
+        if not touching:
+            continue
+        several += len(touching) > 1
+        tol = spec.overlap_tolerance() * pose.scale
+        deepest = max(float(r[1]) for r in touching)
+        if deepest > float(one[1]) + tol or deepest < float(one[1]) - tol:
+            raise spec.fail(prop, f"{where}: the deepest point's overlap {deepest:.9g}, "
+                                  f"pair_contact's {float(one[1]):.9g}")  # fmt: skip
+        for k, r in enumerate(results):
+            if not r[0]:
+                continue
+            n = np.array(r[2:5])
+            a_i, a_j = np.array(r[5:8]), np.array(r[8:11])
+            bad = None
+            if not (float(r[1]) > 0.0 and float(r[11]) > 0.0):
+                bad = f"overlap {float(r[1])!r}, rcurv {float(r[11])!r}"
+            elif abs(np.linalg.norm(n) - 1.0) > 1e-9:
+                bad = f"|n| = {np.linalg.norm(n):.12g}"
+            elif np.max(np.abs(a_i - a_j - pose.b)) > 1e-10 * max(1.0, float(np.abs(pose.b).max())):
+                bad = f"a_i − a_j = {np.array2string(a_i - a_j, precision=9)} is not b"
+            elif dim == 2 and (r[4] != 0.0 or r[7] != 0.0 or r[10] != 0.0):
+                bad = "z components in 2D"
+            if bad:
+                raise spec.fail(prop, f"{where}, point {k}: {bad}")
+        # a rigid motion: every point turns with the bodies, at its own index
+        turn = rng.uniform(-math.pi, math.pi)
+        rot = np.eye(3)
+        if dim == 2:
+            rot[:2, :2] = [[math.cos(turn), -math.sin(turn)], [math.sin(turn), math.cos(turn)]]
+            orient = pose.orient.copy()
+            for k in (0, 1):
+                orient[k] = _turn(pose.orient[k], dim, turn)
+        else:
+            q = rng.normal(size=4)
+            q /= np.linalg.norm(q)
+            rot = ref.quaternion_matrix(q)
+            orient = pose.orient.copy()
+            for k in (0, 1):
+                orient[k] = _turn(pose.orient[k], dim, q)
+        b = rot @ pose.b
+        for k, r in enumerate(results):
+            moved = at(k, b=b, orient=orient)
+            if not r[0] and not moved[0]:
+                continue
+            if bool(r[0]) != bool(moved[0]) and max(float(r[1]), float(moved[1])) > 1e-6 * tol:
+                raise spec.fail(prop, f"{where}, point {k}: touching {bool(r[0])} before a "
+                                      f"rigid motion, {bool(moved[0])} after")  # fmt: skip
+            turned = (
+                _same(r[1], moved[1], 1e-8 * max(1.0, pose.scale))
+                and _same(rot @ np.array(r[5:8]), moved[5:8], 1e-7)
+                and _same(rot @ np.array(r[2:5]), moved[2:5], 1e-7)
+            )
+            if r[0] and moved[0] and not turned:
+                raise spec.fail(prop, f"{where}, point {k}: before {_fmt(r)}, after a rigid "
+                                      f"motion {_fmt(moved)} (the point should turn with "
+                                      "the bodies and keep its index)")  # fmt: skip
+    if several < 3:
+        raise spec.fail(prop, f"only {several} of {len(poses)} poses touch at two points or "
+                              "more; the kit needs some to judge (the side-by-side poses "
+                              "press bodies together along body y)")  # fmt: skip
+
+
 @check("shape")
 def check_outline_agreement(spec: ShapeSpec) -> None:
     """Touching, overlap and normal agree with the penetration depth of the
