@@ -7,8 +7,9 @@ and the examples of §8.2.8 read it — the units digit is the two x1 faces
 (bottom and top, ``10`` … ``50``); the other pair stays periodic. (The
 manual's prose calls the first digit "left and right" and §7.2 writes
 ``iflexc = 40`` for side boundaries; oval follows the examples, as its
-walls do.) Boundaries on all four sides at once (both digits) are not built
-here and are refused.
+walls do.) Both digits (``11`` … ``55``) make all four sides at once: one
+ring of boundary particles around the assembly, each particle on the face
+its outward normal points at, with that face's digit as its mode.
 
 When: at the start of the first segment whose ``iflexc`` is not 0, the
 periodic cell is broken (never recovered, as in OVAL): the strings of
@@ -20,8 +21,10 @@ images. The cell's edge in that direction is then made the membrane's width
 — the area enclosed by the strings' branch vectors over one period — so the
 stress of the assembly (−(1/V)Σ f⊗l over every contact, the one the servo
 holds and the A- and B-files report) is the stress on the boundary: in
-equilibrium it equals the strings' forces over their area. Later segments
-give 0 (keep the mode) or another digit 1–5 on the same sides (change it).
+equilibrium it equals the strings' forces over their area. (Four sides:
+the cell is cut in both directions and scaled alike in both to the ring's
+area.) Later segments give 0 (keep the modes) or other digits 1–5 on the
+same sides (change them).
 
 Modes (the digit): 1 stress — a membrane on the branch vectors between
 consecutive string particles, each particle pushed by half the traction
@@ -45,6 +48,8 @@ bit (``restart_arrays``: the kernel's bparams).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from oval_core.api import BoundaryPlugin, InputError, hookimpl
@@ -57,6 +62,7 @@ from .kernels import (
     B_HEADER,
     B_LASTF,
     B_MODE,
+    B_MODE2,
     B_NHIGH,
     B_NLOW,
     B_NSLIDE,
@@ -65,29 +71,39 @@ from .kernels import (
     B_WORK,
     P_DT,
     P_FORCE,
+    P_MODE,
+    P_NORMAL,
     P_PARTICLE,
     P_POS,
     P_SHIFT,
+    P_SIGN,
     P_SIZE,
     P_VEL,
 )
-from .strings import Strings, cut_strings, find_strings, membrane_area
+from .strings import (
+    Strings,
+    cut_ring,
+    cut_strings,
+    find_ring,
+    find_strings,
+    membrane_area,
+    ring_area,
+    ring_normals,
+)
 
 KEY = "boundary.tight_fitting"
-SIDES = {0: "x1 faces (left and right)", 1: "x2 faces (bottom and top)"}
+SIDES = {0: "x1 faces (left and right)", 1: "x2 faces (bottom and top)", 2: "four sides"}
 
 
-def sides_of(iflexc: int) -> tuple[int, int] | None:
-    """(broken direction, mode) of an ``iflexc``: the units digit the x1
-    faces, the tens digit the x2 faces; None for 0."""
+def sides_of(iflexc: int) -> tuple[int, int, int] | None:
+    """(broken direction, mode of the x1 faces, mode of the x2 faces) of an
+    ``iflexc``: the units digit the x1 faces, the tens digit the x2 faces;
+    the direction 0 (x1 faces), 1 (x2 faces) or 2 (both: four sides); None
+    for 0."""
     tens, units = divmod(int(iflexc), 10)
-    if tens and units:
-        return -1, 0
-    if units:
-        return 0, units
-    if tens:
-        return 1, tens
-    return None
+    if not (tens or units):
+        return None
+    return (2 if tens and units else 0 if units else 1), units, tens
 
 
 class TightFitting(BoundaryPlugin):
@@ -118,15 +134,14 @@ class TightFitting(BoundaryPlugin):
             if sides is None:
                 continue
             tens, units = divmod(segment.iflexc, 10)
-            if 9 in (tens, units) or sides[0] < 0:
+            if 9 in (tens, units):
                 raise InputError(
                     f"iflexc = {segment.iflexc}: boundary.tight_fitting makes tight-fitting "
-                    "boundaries on one pair of sides, the x1 faces (1-5) or the x2 faces "
-                    "(10-50); four tight-fitting sides, and rigid walls beside them, are not "
-                    "built",
+                    "boundaries (digits 1-5) on the x1 faces, the x2 faces or all four sides; "
+                    "rigid walls beside them are not built",
                     file=where, line=segment.line, field="iflexc",
                 )  # fmt: skip
-            if sides[1] > 5:
+            if max(sides[1:]) > 5:
                 raise InputError(f"iflexc = {segment.iflexc}: a tight-fitting digit is 1-5 "
                                  "(manual §8.2.8)", file=where, line=segment.line,
                                  field="iflexc")  # fmt: skip
@@ -211,19 +226,28 @@ class TightFitting(BoundaryPlugin):
         if not broken:
             self.break_cell(run, sides[0], segment)
         if sides is not None:
-            run.bparams[B_MODE] = sides[1]
+            run.bparams[B_MODE], run.bparams[B_MODE2] = sides[1], sides[2]
+            self._set_modes(run.bparams)
         self._hold_normal_stress(run)
 
+    @staticmethod
+    def _set_modes(bparams) -> None:
+        """Each string particle's mode: its side's digit."""
+        blocks = bparams[B_HEADER:].reshape(-1, P_SIZE)
+        digits = np.array([bparams[B_MODE], bparams[B_MODE2]])
+        blocks[:, P_MODE] = digits[blocks[:, P_NORMAL].astype(np.int64)]
+
     def _hold_normal_stress(self, run) -> None:
-        """The membrane's component normal to the strings: the servo's target
-        (and rate) when this segment holds it, else it keeps its value."""
+        """The membrane's components normal to its sides: the servo's targets
+        (and rates) when this segment holds them, else they keep their value."""
         axis = int(run.bparams[B_AXIS])
-        component = axis  # 11 or 22 in the order of icontr
-        if run.ctrl_mask[component]:
-            run.bparams[B_SIGMA + axis] = run.target[component]
-            run.bparams[B_RATE] = run.ctrl_rate[component]
-        else:
-            run.bparams[B_RATE] = 0.0
+        for d in (0, 1) if axis == 2 else (axis,):
+            component = d  # 11 or 22 in the order of icontr
+            if run.ctrl_mask[component]:
+                run.bparams[B_SIGMA + d] = run.target[component]
+                run.bparams[B_RATE + d] = run.ctrl_rate[component]
+            else:
+                run.bparams[B_RATE + d] = 0.0
         run.bparams[B_LASTF : B_LASTF + 3] = (run.F[0, 0], run.F[0, 1], run.F[1, 1])
 
     def _fractional(self, run) -> np.ndarray:
@@ -247,31 +271,23 @@ class TightFitting(BoundaryPlugin):
         creation = run.stress.copy()  # the stress when the boundary is made
         stored = self._stored_energy(run)
         a, b, shift, branch = self._edges(run, framework=True)
-        strings = find_strings(self._fractional(run), a, b, shift, branch, axis)
+        if axis == 2:
+            strings = find_ring(self._fractional(run), a, b, shift, branch)
+        else:
+            strings = find_strings(self._fractional(run), a, b, shift, branch, axis)
         if strings is None:
             raise InputError(
                 f"iflexc = {segment.iflexc}: the assembly has no load-bearing framework with a "
-                f"closed string of contacting particles on each of the {SIDES[axis]}; "
+                f"closed string of contacting particles on the {SIDES[axis]}; "
                 "tight-fitting boundaries need a dense assembly in equilibrium (manual "
                 "§8.2.8: equilibrate it in a periodic segment first)",
                 file=self._where(run.scene), line=segment.line, field="iflexc",
             )  # fmt: skip
-        H = run.cell_matrix()
-        edge = H[:, axis].copy()
-        # every particle into the strip (a periodic image) ...
-        run.pos -= strings.wrap[:, None] * edge[None, :]
-        i_all, j_all = run.contact_pairs()
-        m = run.n_candidates
-        run.nb_k[:m, axis] += strings.wrap[j_all[:m]] - strings.wrap[i_all]
-        # ... the low string to the cell's face through the origin (a uniform
-        # translation changes no branch), and the cell's edge to the membrane's width
-        s = self._fractional(run)
-        run.pos -= float(np.mean(s[strings.low, axis])) * edge[None, :]
-        area = membrane_area(run.pos, strings.low, strings.low_shift, strings.high,
-                             strings.high_shift, H[:2, 1 - axis])  # fmt: skip
-        run.H0[:, axis] *= area / run.cell_volume()
-        run.periodic[axis] = 0
-        run._rebuild()  # the seam's contacts are gone: no images in axis
+        if axis == 2:
+            self._cut_ring(run, strings)
+        else:
+            self._cut_strip(run, strings, axis)
+        run._rebuild()  # the seam's contacts are gone: no images across it
         bparams = self._bparams(run, strings)
         bparams[B_ACTIVE] = 1.0
         bparams[B_AXIS] = axis
@@ -289,6 +305,41 @@ class TightFitting(BoundaryPlugin):
             f"{strings.low.size} and {strings.high.size} particles, {strings.cut} contacts "
             f"across the seam removed, {strings.outside} particles left outside the strings"
         )
+
+    @staticmethod
+    def _cut_strip(run, strings, axis) -> None:
+        """Every particle into the strip (a periodic image), the low string
+        to the cell's face through the origin (a uniform translation changes
+        no branch), the cell's edge to the membrane's width."""
+        H = run.cell_matrix()
+        edge = H[:, axis].copy()
+        run.pos -= strings.wrap[:, None] * edge[None, :]
+        i_all, j_all = run.contact_pairs()
+        m = run.n_candidates
+        run.nb_k[:m, axis] += strings.wrap[j_all[:m]] - strings.wrap[i_all]
+        s = (run.pos @ np.linalg.inv(H).T)[:, :2]
+        run.pos -= float(np.mean(s[strings.low, axis])) * edge[None, :]
+        area = membrane_area(run.pos, strings.low, strings.low_shift, strings.high,
+                             strings.high_shift, H[:2, 1 - axis])  # fmt: skip
+        run.H0[:, axis] *= area / run.cell_volume()
+        run.periodic[axis] = 0
+
+    @staticmethod
+    def _cut_ring(run, ring) -> None:
+        """Every particle into the cell between the seams (a periodic image),
+        the cell scaled alike in both directions to the ring's area, and the
+        ring's centre to the cell's (a uniform translation)."""
+        H = run.cell_matrix()
+        run.pos[:, :2] -= ring.wrap @ H[:2, :2].T
+        i_all, j_all = run.contact_pairs()
+        m = run.n_candidates
+        run.nb_k[:m, :2] += ring.wrap[j_all[:m]] - ring.wrap[i_all]
+        scale = math.sqrt(ring_area(run.pos, ring.low) / run.cell_volume())
+        run.H0[:, :2] *= scale
+        H = run.cell_matrix()
+        centre = run.pos[ring.low, :2].mean(axis=0)
+        run.pos[:, :2] += 0.5 * (H[:2, 0] + H[:2, 1]) - centre
+        run.periodic[:2] = 0
 
     @staticmethod
     def _stored_energy(run) -> float:
@@ -311,6 +362,18 @@ class TightFitting(BoundaryPlugin):
         blocks[:, P_PARTICLE] = particles
         blocks[:, P_SHIFT] = shifts
         blocks[:, P_POS] = np.nan  # nothing to book before the first call
+        nlow = strings.low.size
+        if strings.axis < 2:
+            # a string's outward normal: towards decreasing s_axis for the low one
+            low_sign = 1.0 if strings.axis == 0 else -1.0
+            blocks[:nlow, P_SIGN], blocks[nlow:, P_SIGN] = low_sign, -low_sign
+            blocks[:, P_NORMAL] = strings.axis
+        else:
+            # a ring runs counter-clockwise: outward is the branch turned by −90°
+            blocks[:, P_SIGN] = -1.0
+            outward = ring_normals(run.pos, strings.low)
+            blocks[:, P_NORMAL] = np.abs(outward[:, 1]) > np.abs(outward[:, 0])
+        TightFitting._set_modes(bparams)
         return bparams
 
     # ------------------------------------------------------------ ncownt
@@ -334,7 +397,11 @@ class TightFitting(BoundaryPlugin):
         """Find the strings again in the present topology (§8.1.4)."""
         axis = int(run.bparams[B_AXIS])
         a, b, shift, branch = self._edges(run, framework=False)
-        strings = cut_strings(self._fractional(run), a, b, shift, branch, axis, 0.0, cut=False)
+        s = self._fractional(run)
+        if axis == 2:
+            strings = cut_ring(s, a, b, shift, branch, cut=False)
+        else:
+            strings = cut_strings(s, a, b, shift, branch, axis, 0.0, cut=False)
         if strings is None:
             return  # keep the strings the run has
         old = run.bparams
@@ -370,26 +437,63 @@ class TightFitting(BoundaryPlugin):
         mean field since the break (the part V σ:L does not hold)."""
         return float(run.bparams[B_WORK])
 
+    def _scene_axis(self, run) -> int:
+        """The direction the scene breaks (2: both), from its path or its C-file."""
+        saved = self._saved(run)
+        if saved is not None:
+            return int(saved[B_AXIS])
+        for segment in run.scene.segments:
+            sides = sides_of(segment.iflexc)
+            if sides is not None:
+                return sides[0]
+        return 0
+
     def output_columns(self, run) -> dict:
         """Once the cell is broken: ``tight_area``, the membrane's area (the
-        strings' branch vectors over one period); per string (``low``: left
-        or bottom, ``high``: right or top) ``tight_<side>_n`` its particles,
-        ``tight_<side>_pos`` their mean coordinate across the strings and
-        ``tight_<side>_stress`` the boundary's net force on it normal to the
-        strings over the cell face's area (compression negative, as OVAL's
-        stresses); ``tight_nslide`` string particles sliding (modes 4, 5).
-        All 0 before the break (the A-file has the same columns throughout)."""
+        strings' branch vectors over one period, or the ring's polygon); per
+        string of one pair of sides (``low``: left or bottom, ``high``: right
+        or top) ``tight_<side>_n`` its particles, ``tight_<side>_pos`` their
+        mean coordinate across the strings and ``tight_<side>_stress`` the
+        boundary's net force on it normal to the strings over the cell face's
+        area (compression negative, as OVAL's stresses); with four sides
+        ``tight_n`` the ring's particles and ``tight_x1lo_stress`` …
+        ``tight_x2hi_stress`` the same per face (a ring particle belongs to
+        the face its outward normal points at); ``tight_nslide`` string
+        particles sliding (modes 4, 5). All 0 before the break (the A-file
+        has the same columns throughout)."""
         bparams = run.bparams
-        names = ("tight_area", "tight_low_n", "tight_low_pos", "tight_low_stress", "tight_high_n",
-                 "tight_high_pos", "tight_high_stress", "tight_nslide")  # fmt: skip
+        ring = self._scene_axis(run) == 2
+        if ring:
+            names = ("tight_area", "tight_n", "tight_x1lo_stress", "tight_x1hi_stress",
+                     "tight_x2lo_stress", "tight_x2hi_stress", "tight_nslide")  # fmt: skip
+        else:
+            names = ("tight_area", "tight_low_n", "tight_low_pos", "tight_low_stress",
+                     "tight_high_n", "tight_high_pos", "tight_high_stress",
+                     "tight_nslide")  # fmt: skip
         if not bparams[B_ACTIVE] or getattr(run, "tight_strings", None) is None:
             return dict.fromkeys(names, 0.0)  # periodic still: the columns are 0
-        axis = int(bparams[B_AXIS])
         strings = run.tight_strings
         H = run.cell_matrix()
         inverse = np.linalg.inv(H)
+        volume = run.cell_volume()
+        if ring:
+            columns = {"tight_area": ring_area(run.pos, strings.low),
+                       "tight_n": int(strings.low.size)}  # fmt: skip
+            blocks = bparams[B_HEADER:].reshape(-1, P_SIZE)
+            outward = ring_normals(run.pos, strings.low)
+            for d in (0, 1):
+                normal = inverse[d, :2] / np.linalg.norm(inverse[d, :2])
+                area = volume * np.linalg.norm(inverse[d, :2])
+                on_face = blocks[:, P_NORMAL] == d
+                for name, side in (("lo", -1.0), ("hi", 1.0)):
+                    mine = on_face & (np.sign(outward @ normal) == side)
+                    force = float(np.sum(blocks[mine, P_FORCE : P_FORCE + 2] @ normal))
+                    columns[f"tight_x{d + 1}{name}_stress"] = side * force / area
+            columns["tight_nslide"] = int(bparams[B_NSLIDE])
+            return columns
+        axis = int(bparams[B_AXIS])
         normal = inverse[axis, :2] / np.linalg.norm(inverse[axis, :2])
-        area = run.cell_volume() * np.linalg.norm(inverse[axis, :2])
+        area = volume * np.linalg.norm(inverse[axis, :2])
         columns = {"tight_area": membrane_area(run.pos, strings.low, strings.low_shift,
                                                strings.high, strings.high_shift,
                                                H[:2, 1 - axis])}  # fmt: skip

@@ -34,6 +34,10 @@ direction (increasing, from its lowest-numbered particle) and, per
 particle, the image shift (along the periodic direction, an integer) of
 the next particle of the string, the last one's next being the first:
 consecutive particles are in contact.
+
+Four sides (both directions broken, :func:`cut_ring`): the cell is cut
+along both seams into a disk, and the string is the outer face's walk of
+the planar graph, its largest simple cycle: one ring around the assembly.
 """
 
 from __future__ import annotations
@@ -44,6 +48,8 @@ import numpy as np
 
 #: the seam offsets tried (fractions of the cell in the broken direction)
 SEAM_OFFSETS = tuple(k / 8 for k in range(8))
+#: the seam offsets tried for a ring (both directions broken)
+RING_OFFSETS = tuple((a / 4, b / 4) for a in range(4) for b in range(4))
 
 
 @dataclass
@@ -211,3 +217,130 @@ def membrane_area(pos, low, low_shift, high, high_shift, period):
     ring = np.vstack([up, up[:1] + period, down[:1] + period, down[::-1]])
     x, y = ring[:, 0], ring[:, 1]
     return 0.5 * abs(float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y)))
+
+
+def _faces(a, b, branch, edges):
+    """Every face walk of the planar graph on ``edges``: per walk the
+    particles visited, their corners (from the branch vectors, (m, 2)) and
+    its signed area."""
+    E = edges.size
+    v1, v2, br = a[edges], b[edges], branch[edges]
+    origin = np.empty(2 * E, dtype=np.int64)
+    origin[0::2], origin[1::2] = v1, v2
+    vector = np.empty((2 * E, 2))
+    vector[0::2], vector[1::2] = br, -br
+    angle = np.arctan2(vector[:, 1], vector[:, 0])
+    order = np.lexsort((angle, origin))
+    first = np.searchsorted(origin[order], origin[order], side="left")
+    last = np.searchsorted(origin[order], origin[order], side="right") - 1
+    position = np.arange(2 * E)
+    previous = np.where(position == first, last, position - 1)
+    cw = np.empty(2 * E, dtype=np.int64)
+    cw[order] = order[previous]
+    nxt = cw[np.arange(2 * E) ^ 1]
+    seen = np.zeros(2 * E, dtype=bool)
+    walks = []
+    for start in range(2 * E):
+        if seen[start]:
+            continue
+        h, walk = start, []
+        while not seen[h]:
+            seen[h] = True
+            walk.append(h)
+            h = int(nxt[h])
+        steps = vector[walk]
+        corners = np.vstack([np.zeros((1, 2)), np.cumsum(steps[:-1], axis=0)])
+        area = 0.5 * float(np.sum(corners[:, 0] * steps[:, 1] - corners[:, 1] * steps[:, 0]))
+        walks.append((origin[walk], corners, area))
+    return walks
+
+
+def _largest_cycle(vertices, corners):
+    """A closed walk split at the particles it passes more than once into
+    simple cycles; the one enclosing the largest area (the main ring; the
+    others are lobes hanging on one particle) and how many visits it drops."""
+    stack: list[tuple[int, int]] = []
+    where: dict[int, int] = {}
+    cycles = []
+    for k, v in enumerate(vertices.tolist()):
+        if v in where:
+            q = where[v]
+            cycles.append(stack[q:])
+            for u, _ in stack[q + 1 :]:
+                del where[u]
+            del stack[q + 1 :]
+            continue
+        where[v] = len(stack)
+        stack.append((v, k))
+    cycles.append(stack)
+
+    def area(cycle):
+        xy = corners[[k for _, k in cycle]]
+        x, y = xy[:, 0], xy[:, 1]
+        return 0.5 * abs(float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y)))
+
+    best = max(cycles, key=area)
+    return np.array([v for v, _ in best], dtype=np.int64), len(vertices) - len(best)
+
+
+def cut_ring(s, a, b, shift, branch, offset=(0.0, 0.0), cut=True):
+    """The ring of a cell broken in both directions: the cell is cut along
+    the seams s1 = c1 and s2 = c2 (every particle moved by whole cell edges
+    into the cell between them, every contact that still needs an image
+    shift cut), particles with one contact pruned, and the outer face of
+    the planar graph — the walk with the largest area going clockwise — cut
+    of its loops: the closed string of contacting particles around the
+    assembly, returned counter-clockwise as ``low`` (``high`` empty,
+    ``axis`` 2). None when the graph gives none. With ``cut`` False the
+    cell is already broken (for ``ncownt``)."""
+    n = s.shape[0]
+    if cut:
+        wrap = np.floor(s - np.asarray(offset)[None, :]).astype(np.int64)
+    else:
+        wrap = np.zeros((n, 2), dtype=np.int64)
+    across = shift[:, :2] + wrap[b] - wrap[a]
+    keep, pruned = _prune(n, a, b, np.all(across == 0, axis=1))
+    edges = np.flatnonzero(keep)
+    if edges.size == 0:
+        return None
+    walks = _faces(a, b, branch, edges)
+    vertices, corners, area = min(walks, key=lambda walk: walk[2])
+    if not area < 0.0:
+        return None
+    # the outer walk goes clockwise: its main cycle, run the other way
+    vertices, dropped = _largest_cycle(vertices, corners)
+    if vertices.size < 3:
+        return None
+    vertices = vertices[::-1]
+    first = int(np.argmin(vertices))
+    vertices = np.roll(vertices, -first)
+    zero = np.zeros(vertices.size, dtype=np.int64)
+    return Strings(axis=2, low=vertices, low_shift=zero, high=np.zeros(0, dtype=np.int64),
+                   high_shift=np.zeros(0, dtype=np.int64), wrap=wrap,
+                   offset=tuple(float(c) for c in offset), outside=int(pruned + dropped),
+                   cut=int(np.count_nonzero(np.any(across != 0, axis=1))))  # fmt: skip
+
+
+def find_ring(s, a, b, shift, branch, offsets=RING_OFFSETS):
+    """The cleanest ring over the seam ``offsets`` (see :func:`cut_ring`)."""
+    best = None
+    for offset in offsets:
+        ring = cut_ring(s, a, b, shift, branch, offset)
+        if ring is not None and (best is None or ring.outside < best.outside):
+            best = ring
+    return best
+
+
+def ring_area(pos, ring):
+    """The area the ring's branch vectors enclose (its centres' polygon)."""
+    x, y = pos[ring, 0], pos[ring, 1]
+    return 0.5 * abs(float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y)))
+
+
+def ring_normals(pos, ring):
+    """(m, 2) each ring particle's outward direction: the sum of its two
+    branches' outward normals times length (the ring counter-clockwise)."""
+    xy = pos[ring, :2]
+    ahead = np.roll(xy, -1, axis=0) - xy  # to the next particle
+    normals = np.column_stack([ahead[:, 1], -ahead[:, 0]])  # turned by −90°: outward
+    return normals + np.roll(normals, 1, axis=0)

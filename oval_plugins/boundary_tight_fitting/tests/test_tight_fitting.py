@@ -30,7 +30,10 @@ from oval_plugins.boundary_tight_fitting.kernels import (
     B_NLOW,
     B_NSLIDE,
     B_SIGMA,
+    P_MODE,
+    P_NORMAL,
     P_POS,
+    P_SIGN,
     P_SIZE,
 )
 from oval_plugins.boundary_tight_fitting.strings import find_strings, membrane_area
@@ -275,6 +278,7 @@ def stage_call(mode, contact_force, frictw=0.5, velocity=(0.0, 0.0)):
     blocks[:, 0] = (0, 1)
     blocks[:, 1] = 1.0
     blocks[:, P_POS] = np.nan
+    blocks[:, P_MODE], blocks[:, P_NORMAL], blocks[:, P_SIGN] = mode, 0.0, (1.0, -1.0)
     boundary_interactions(particles, cell, bparams, 1.0, True)
     return force[0, :2].copy(), bparams
 
@@ -377,7 +381,7 @@ def circles_scene(iflexc, load):
                           "writers": []})  # fmt: skip
 
 
-@pytest.mark.parametrize("iflexc", [1, 2, 3, 4, 5, 10])
+@pytest.mark.parametrize("iflexc", [1, 2, 3, 4, 5, 10, 11, 22, 12])
 def test_the_energy_balance_stays_at_the_periodic_level(iflexc):
     from oval_core.run import Run
 
@@ -428,7 +432,7 @@ def test_a_3d_scene_is_refused_naming_the_line(tmp_path):
     assert "2D only" in result.output and str(path) in result.output
 
 
-@pytest.mark.parametrize("iflexc, words", [(11, "four tight-fitting sides"),
+@pytest.mark.parametrize("iflexc, words", [(16, "each 0-5 or 9"),
                                            (19, "mixes rigid-flat walls")])  # fmt: skip
 def test_a_bad_iflexc_is_a_one_line_error(tmp_path, iflexc, words):
     path = runfile_with(tmp_path, iflexc)
@@ -626,3 +630,68 @@ def test_a_broken_run_stopped_mid_segment_resumes_bit_for_bit(tmp_path, monkeypa
     for entry in ("ARunTight.txt", "BRunTight"):
         assert (tmp_path / "stopped" / entry).read_text() == (
             tmp_path / "whole" / entry).read_text(), entry  # fmt: skip
+
+
+# ------------------------------------------------------------------ four sides
+def perimeter():
+    """The lattice's outer particles, counter-clockwise from particle 0."""
+    bottom = list(range(COLUMNS))
+    right = [r * COLUMNS + COLUMNS - 1 for r in range(1, ROWS)]
+    top = [(ROWS - 1) * COLUMNS + c for c in range(COLUMNS - 2, -1, -1)]
+    left = [r * COLUMNS for r in range(ROWS - 2, 0, -1)]
+    return bottom + right + top + left
+
+
+def test_the_ring_of_a_hex_lattice_is_its_perimeter():
+    from oval_plugins.boundary_tight_fitting.strings import find_ring, ring_area
+
+    pos, cell = lattice()
+    s, a, b, shift, branch = lattice_contacts(pos, cell)
+    ring = find_ring(s, a, b, shift, branch)
+    assert ring.axis == 2 and ring.low.tolist() == perimeter() and ring.high.size == 0
+    assert ring.outside == 0 and ring.offset == (0.0, 0.0)
+    d, h = GAP, GAP * math.sqrt(3.0) / 2.0
+    assert ring_area(pos, ring.low) == pytest.approx((COLUMNS - 1) * d * (ROWS - 1) * h,
+                                                     rel=1e-12)  # fmt: skip
+
+
+def test_four_displacement_sides_follow_f_to_round_off():
+    rate = (2.0e-5, -3.0e-5, 0.0, 1.0e-5, 0.0, 0.0)
+    run, start = run_marked(scene([hold(2), hold(20, iflexc=22), hold(300, rate=rate)]), 3)
+    assert run.periodic.tolist()[:2] == [0, 0] and run.bparams[B_AXIS] == 2
+    ring = run.tight_strings.low
+    assert ring.tolist() == perimeter()
+    expected = start["pos"][ring] @ (run.F @ np.linalg.inv(start["F"])).T
+    assert np.allclose(run.pos[ring], expected, rtol=0, atol=1e-12)
+    # the cell's area is the ring's
+    assert run.cell_volume() == pytest.approx((COLUMNS - 1) * (ROWS - 1) * GAP**2
+                                              * math.sqrt(3.0) / 2.0 * run.F[0, 0] * run.F[1, 1],
+                                              rel=1e-9)  # fmt: skip
+
+
+def test_four_membrane_sides_hold_both_normal_stresses():
+    run, start = run_marked(scene([hold(2), hold(3000, iflexc=11)]), 2)
+    applied = run.bparams[B_SIGMA : B_SIGMA + 3]
+    creation = start["stress"]
+    assert applied.tolist() == [creation[0, 0], creation[1, 1], creation[0, 1]]
+    run._snapshot()
+    record = run.macro(extra=False)
+    assert record["chi1"] < 1e-6
+    moments = run.stress * run.cell_volume()
+    area = record["extra"]["tight_area"]
+    for d in (0, 1):
+        assert moments[d, d] / area == pytest.approx(applied[d], rel=1e-6)
+    for face in ("x1lo", "x1hi", "x2lo", "x2hi"):
+        assert record["extra"][f"tight_{face}_stress"] < 0.0  # compression on every face
+
+
+def test_mixed_digits_give_each_face_its_own_mode():
+    from oval_plugins.boundary_tight_fitting.kernels import P_MODE as MODE
+    from oval_plugins.boundary_tight_fitting.kernels import P_NORMAL as NORMAL
+
+    run, _ = run_marked(scene([hold(2), hold(20, iflexc=12)]), 2)
+    blocks = run.bparams[B_HEADER:].reshape(-1, P_SIZE)
+    # units digit 2: the x1 faces; tens digit 1: the x2 faces
+    assert set(blocks[blocks[:, NORMAL] == 0, MODE]) == {2.0}
+    assert set(blocks[blocks[:, NORMAL] == 1, MODE]) == {1.0}
+    assert np.count_nonzero(blocks[:, NORMAL] == 1) >= 2 * (COLUMNS - 2)
