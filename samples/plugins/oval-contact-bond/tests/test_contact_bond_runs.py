@@ -28,6 +28,8 @@ if importlib.util.find_spec("oval_contact_bond") is None:
 import oval_core.api as oval  # noqa: E402
 from oval_core.api import Assembly, Scene, Segment  # noqa: E402
 
+from oval_contact_bond.kernels import BONDED, H_BOND  # noqa: E402
+
 KEY = "contact.bond"
 KN = 2.0  # OVAL's kn: the spring against the overlap is kn / 2
 STRENGTH = 4e-3
@@ -241,3 +243,52 @@ def test_a_c_file_carries_the_bond_across_the_gap_and_the_restart_continues_to_t
         return next(r["timer"] for r in records if r["ntacts"] == 0)
 
     assert broke(whole_records) == broke(rest_records) > 5.0
+
+
+# ------------------------------------------------------------------ G-files
+
+
+class Snapshots:
+    """The state at the start of every segment, as a G-file records it."""
+
+    def __init__(self) -> None:
+        self.taken = []
+
+    @oval.hookimpl
+    def oval_segment_start(self, run, segment, index):
+        if segment.iplot:
+            self.taken.append(oval.snapshot(run))
+
+
+def test_g_files_keep_the_bonds_and_their_tension_and_plot(packed, tmp_path):
+    """A sample stretched with bonds: the G-file at the start of each plotted
+    segment reads back to the state the run had there (contacts, forces and
+    the model's history, the bond column included), the stretched one with
+    bonded pairs in tension and some of them apart, and plots."""
+    segments = [Segment(igoal=70, finalv=10.0, ipts=5, iplot=1),
+                Segment(icontr="000000", defrat=(1e-5, 0.0, 0.0, 0.0, 0.0, 0.0), igoal=70,
+                        finalv=300.0, ipts=50),
+                Segment(igoal=70, finalv=5.0, ipts=5, iplot=1)]  # fmt: skip
+    scene = Scene.new(packed, segments, name="stretchg", kn=1.0, kratio=1.0, frict=0.5,
+                      pcrit=(0.05, 0.05, 0.0))  # fmt: skip
+    scene.use(KEY, strength=5e-4, bonding=1)
+    scene.plugins["writers"] = ["bfile", "gfile"]
+    run = oval.Run(scene, out_dir=tmp_path)
+    seen = Snapshots()
+    run.registry.manager.register(seen, name="test.snapshots")
+    run.run()
+    result = oval.read(tmp_path)
+    assert len(result.gfiles) == len(seen.taken) == 2
+    for k, taken in enumerate(seen.taken):
+        back = result.snapshot(k).contacts
+        for key in ("i", "j", "shift", "fn", "ft", "normal", "branch", "hist"):
+            assert np.array_equal(back[key], taken["contacts"][key]), key
+    stretched = result.snapshot(1).contacts
+    bonded = stretched["hist"][:, H_BOND] == BONDED
+    assert bonded.any() and (stretched["fn"][bonded] < 0.0).any()  # bonds in tension
+    radius = packed.assembly.shape_params[:, 0]
+    touch = radius[stretched["i"]] + radius[stretched["j"]]
+    gap = np.linalg.norm(stretched["branch"], axis=1) - touch
+    assert (gap[bonded] > 0.0).any()  # and some of them across a gap
+    svg = oval.plot(result.gfiles[1], "contact_forc", out=tmp_path / "forces")
+    assert Path(svg).read_text().count("<line") > 0
