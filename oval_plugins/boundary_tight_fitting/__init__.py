@@ -457,8 +457,10 @@ class TightFitting(BoundaryPlugin):
         boundary's net force on it normal to the strings over the cell face's
         area (compression negative, as OVAL's stresses); with four sides
         ``tight_n`` the ring's particles and ``tight_x1lo_stress`` …
-        ``tight_x2hi_stress`` the same per face (a ring particle belongs to
-        the face its outward normal points at); ``tight_nslide`` string
+        ``tight_x2hi_stress`` the same per face over the span of its
+        particles' centres along it (a ring particle belongs to the pair of
+        faces its outward normal pointed at when the ring was found, and to
+        the one of the two on its side of the ring's centre); ``tight_nslide`` string
         particles sliding (modes 4, 5). All 0 before the break (the A-file
         has the same columns throughout)."""
         bparams = run.bparams
@@ -480,15 +482,21 @@ class TightFitting(BoundaryPlugin):
             columns = {"tight_area": ring_area(run.pos, strings.low),
                        "tight_n": int(strings.low.size)}  # fmt: skip
             blocks = bparams[B_HEADER:].reshape(-1, P_SIZE)
-            outward = ring_normals(run.pos, strings.low)
+            xy = run.pos[strings.low, :2]
+            centre = xy.mean(axis=0)
             for d in (0, 1):
                 normal = inverse[d, :2] / np.linalg.norm(inverse[d, :2])
-                area = volume * np.linalg.norm(inverse[d, :2])
+                tangent = H[:2, 1 - d] / np.linalg.norm(H[:2, 1 - d])
                 on_face = blocks[:, P_NORMAL] == d
                 for name, side in (("lo", -1.0), ("hi", 1.0)):
-                    mine = on_face & (np.sign(outward @ normal) == side)
+                    # which of the two faces: the side of the ring's centre it is on
+                    mine = on_face & (np.sign((xy - centre) @ normal) == side)
                     force = float(np.sum(blocks[mine, P_FORCE : P_FORCE + 2] @ normal))
-                    columns[f"tight_x{d + 1}{name}_stress"] = side * force / area
+                    # the face's length: the span of its particles' centres along it
+                    along = xy[mine] @ tangent
+                    length = float(np.ptp(along)) if along.size > 1 else 0.0
+                    value = side * force / length if length > 0.0 else 0.0
+                    columns[f"tight_x{d + 1}{name}_stress"] = value
             columns["tight_nslide"] = int(bparams[B_NSLIDE])
             return columns
         axis = int(bparams[B_AXIS])
