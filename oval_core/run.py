@@ -926,6 +926,18 @@ class Run:
         """Indices (into the candidate list) of the entries now in contact."""
         return np.flatnonzero(self.cflag[: self.n_candidates] != 0)
 
+    def touching_pairs(self, entries: np.ndarray | None = None) -> int:
+        """Particle pairs in contact: the entries now in contact (or
+        ``entries``), a pair counted once however many of its contact points
+        touch (a shape of ``contact_points`` K lists each pair K times in a
+        row, so entry e is pair e // K). The coordination number counts
+        these: a flat side resting on another is one neighbour, not two."""
+        entries = self.contacts() if entries is None else entries
+        points = self.contact_points
+        if points == 1:
+            return int(entries.size)
+        return int(np.unique(entries // points).size)
+
     def contact_pairs(self) -> tuple[np.ndarray, np.ndarray]:
         """(i, j) of each entry of the candidate list."""
         counts = np.diff(self.start)
@@ -944,8 +956,9 @@ class Run:
             "solids_fraction": Vs / V,
             "porosity": 1.0 - Vs / V,
             "volume": V,
-            "contacts": int(ncontact),
-            "coordination": 2.0 * ncontact / self.n,
+            "contacts": int(ncontact),  # contact points (OVAL's ntacts)
+            "contact_pairs": self.touching_pairs(in_contact),
+            "coordination": 2.0 * self.touching_pairs(in_contact) / self.n,
             # mean overlap over the diameter of the particle of mean size
             # (volume-equivalent): reproduces Table 5 and OVAL's screen output
             "overlap_ratio": float(self.acc[A_OVERLAP]) / self.mean_volume_diameter(),

@@ -617,7 +617,7 @@ class _Stager:
             "p": -float(np.trace(stress)) / dim,
             "stress": np.diag(stress).copy(),
             "phi": run.volume_solid / run.cell_volume(),
-            "z": 2.0 * record["ntacts"] / run.n,
+            "z": 2.0 * run.touching_pairs() / run.n,  # neighbours, not contact points
             "contacts": record["ntacts"],
             "overlap": float(run.mean_overlap) / self.d50,
             "chi1": record["chi1"],
@@ -1007,8 +1007,10 @@ def measure(
     it sees them (at time 0: tangential forces zero, normal forces from the
     overlaps; linear contacts kn = 1, ``friction``).
 
-    Keys: ``n``, ``void_ratio``, ``solids_fraction``, ``contacts``,
-    ``coordination`` (2·contacts/N), ``d50`` (mass-median, §12),
+    Keys: ``n``, ``void_ratio``, ``solids_fraction``, ``contacts`` (particle
+    pairs in contact), ``contact_points`` (the same but for a shape with
+    several contact points per pair, which counts each), ``coordination``
+    (2·contacts/N), ``d50`` (mass-median, §12),
     ``overlap_d50`` (mean overlap / D50: the manual's "dimensionless
     overlap"), ``overlap_ratio`` (mean overlap / diameter of the
     mean-volume particle, what Table 5's figures for OVAL's own files
@@ -1062,7 +1064,8 @@ def measure(
             "n": run.n,
             "void_ratio": s["void_ratio"],
             "solids_fraction": s["solids_fraction"],
-            "contacts": s["contacts"],
+            "contacts": s["contact_pairs"],
+            "contact_points": s["contacts"],
             "coordination": s["coordination"],
             "d50": d50,
             "overlap_d50": float(run.mean_overlap) / d50,
@@ -1575,7 +1578,9 @@ def format_report(path, report: dict) -> str:
         f"target {target['kind'].replace('_', ' ')} {target['value']:g}",
         f"  void ratio            {report['void_ratio']:.5f}",
         f"  solids fraction       {report['solids_fraction']:.5f}",
-        f"  contacts              {report['contacts']}",
+        f"  contacts              {report['contacts']}"
+        + (f"   ({report['contact_points']} contact points)"
+           if report.get("contact_points", report["contacts"]) != report["contacts"] else ""),
         f"  coordination 2C/N     {report['coordination']:.3f}",
         f"  mean overlap / D50    {report['overlap_d50']:.3e}   (D50 {report['d50']:.4f}; "
         f"max {report['max_overlap_d50']:.3e}; / Dmv {report['overlap_ratio']:.3e})",

@@ -96,6 +96,10 @@ def test_flat_sides_carry_two_contact_points_each_its_own_contact(found, tmp_pat
     assert np.all(run.cfn[entries] > 0.0)
     table = oval.contact_table(run)
     assert len(table["i"]) == 8  # an F-file row each (the pair repeated, in point order)
+    # the coordination number counts neighbours: four pairs among four capsules
+    assert run.touching_pairs() == 4
+    assert run.summary_start["contacts"] == 8 and run.summary_start["contact_pairs"] == 4
+    assert run.summary_start["coordination"] == pytest.approx(2.0)
 
 
 def rock(points: int, tmp_path):
