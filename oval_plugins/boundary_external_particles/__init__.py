@@ -259,6 +259,14 @@ class ExternalParticles(BoundaryPlugin):
         flags[run.platen_start :] = True
         return flags
 
+    def boundary_sets(self, run) -> np.ndarray:
+        """(n,) int: 0 for the assembly's particles, k for the particles of
+        the k-th platen file (the F-files' ``bset``)."""
+        sets = np.zeros(run.n, dtype=np.int64)
+        for k, (start, stop) in enumerate(self.platen_ranges(run), start=1):
+            sets[start:stop] = k
+        return sets
+
     def periodic_axes(self, run) -> np.ndarray:
         periodic = np.ones(3, dtype=np.int64)
         for s in run.platen_sets:

@@ -2,6 +2,7 @@
 walls, Fw), and their readers."""
 
 from oval_plugins.writer_ffiles.ffiles import (
+    BSET,
     FA_LAYOUT,
     FB_2D,
     FB_3D_OVOID,
@@ -34,6 +35,7 @@ from oval_plugins.writer_ffiles.ffiles import (
 plugin = FFilesWriter()
 
 __all__ = [
+    "BSET",
     "FA_LAYOUT",
     "FB_2D",
     "FB_3D_OVOID",

@@ -9,8 +9,13 @@ run's output folder,
   know no walls) also ``Fw<iii><name>``, one line per particle-wall contact,
   and each Fb line ends with the field ``nwall`` (``i3``): the number of
   walls the particle touches, 0 inside the assembly (a field added at the
-  end of a line, as Hertz-Mindlin's Tstar is added to Fc). A periodic
-  run's F-files are OVAL's, unchanged;
+  end of a line, as Hertz-Mindlin's Tstar is added to Fc);
+* with boundary particles (``boundary.external_particles``' platens,
+  ``boundary.tight_fitting``'s strings; beyond OVAL) each Fb line ends with
+  the field ``bset`` (``i4``, one wider than ``nwall`` so that a reader
+  tells the two apart by the line width): 0 for a particle of the
+  assembly, k for a particle of the boundary's k-th set (platens: the k-th
+  platen file; strings: 1). A periodic run's F-files are OVAL's, unchanged;
 
 where ``<iii>`` is the 3-digit segment number (``005``) and ``<name>`` the
 run's core name (§10.5, Table 3; Table 2's ``F[1-4]?<RunFile>`` is the
@@ -163,6 +168,10 @@ TSTAR: tuple[str, str] = ("Tstar", "1pe13.5")
 #: beyond OVAL, with rigid walls: the field ending each Fb line, the number of
 #: walls the particle touches (0: not a boundary particle)
 NWALL: tuple[str, str] = ("nwall", "i3")
+#: beyond OVAL, with boundary particles (platens, tight-fitting strings): the
+#: field ending each Fb line, the particle's boundary set (0: none; k: the
+#: k-th set, 1-based). ``i4``: one wider than ``nwall``, so the width tells them apart
+BSET: tuple[str, str] = ("bset", "i4")
 #: beyond OVAL, the Fw-file of a run with rigid walls: one line per
 #: particle-wall contact. ``V1`` the particle (1-based, its Fb line),
 #: ``wall`` the wall's name (``x2lo``: the x2 face through the origin,
@@ -294,19 +303,35 @@ def _shape_columns(run) -> np.ndarray:
     return np.column_stack([run.radius, np.ones(run.n)])
 
 
-def fb_layout(run, walls: bool = False) -> Layout:
+def fb_layout(run, walls: bool = False, sets: bool = False) -> Layout:
     if run.dim == 2:
         layout = FB_2D
     else:
         layout = FB_3D_SPHERE if run.shape.kshape == 4 else FB_3D_OVOID
-    return layout + (NWALL,) if walls else layout
+    if walls:
+        layout = layout + (NWALL,)
+    return layout + (BSET,) if sets else layout
 
 
-def fb_text(run, graph=None, wall_table=None) -> str:
+def boundary_sets(run) -> np.ndarray | None:
+    """(n,) int: each particle's boundary set, 0 for none and k for the
+    boundary's k-th set of boundary particles (the boundary plugin's
+    ``boundary_sets``, else 1 for each of its ``boundary_particles``); None
+    when the boundary has no boundary particles (periodic sides, walls)."""
+    boundary = run.boundary
+    if hasattr(boundary, "boundary_sets"):
+        return np.asarray(boundary.boundary_sets(run), dtype=np.int64)
+    if hasattr(boundary, "boundary_particles"):
+        return np.asarray(boundary.boundary_particles(run), dtype=bool).astype(np.int64)
+    return None
+
+
+def fb_text(run, graph=None, wall_table=None, sets=None) -> str:
     """The Fb lines; with ``wall_table`` (the walls' contacts) each ends with
-    ``nwall``, the number of walls the particle touches."""
+    ``nwall``, the number of walls the particle touches; with ``sets`` ((n,)
+    int, :func:`boundary_sets`) with ``bset``, the particle's boundary set."""
     shape = _shape_columns(run)
-    layout = fb_layout(run, wall_table is not None)
+    layout = fb_layout(run, wall_table is not None, sets is not None)
     if run.dim == 2:
         hv = graph.hv_rows() if graph is not None else np.zeros(run.n, dtype=np.int64)
         columns = [hv, shape[:, 0], shape[:, 1], run.pos[:, 0], run.pos[:, 1], run.orient[:, 0]]
@@ -321,6 +346,8 @@ def fb_text(run, graph=None, wall_table=None) -> str:
             columns = [shape[:, 0], shape[:, 1], *run.pos.T, gamma[:, 0], gamma[:, 1], *theta.T]
     if wall_table is not None:
         columns.append(np.bincount(wall_table["particle"], minlength=run.n))
+    if sets is not None:
+        columns.append(sets)
     return format_lines(layout, columns)
 
 
@@ -408,7 +435,8 @@ def write_ffiles(run, index: int, out_dir: str | Path | None = None) -> dict[str
     table = contact_table(run)
     graph = particle_graph(run, walls=walls) if run.dim == 2 else None
     wall_table = walls["contacts"] if walls is not None else None
-    texts = {"Fa": fa_text(run), "Fb": fb_text(run, graph, wall_table),
+    sets = boundary_sets(run) if walls is None else None
+    texts = {"Fa": fa_text(run), "Fb": fb_text(run, graph, wall_table, sets),
              "Fc": fc_text(run, table, graph, wall_table)}  # fmt: skip
     if run.dim == 2:
         texts["Fd"] = fd_text(graph)
@@ -514,13 +542,15 @@ def read_fb(path: str | Path) -> dict[str, np.ndarray]:
 
     2D: ``hv``, ``half_width``, ``ratio``, ``x`` (n, 2), ``theta``; spheres:
     ``radius``, ``x`` (n, 3), ``theta`` (n, 3); ovoids: ``half_width``,
-    ``ratio``, ``x``, ``gamma`` (n, 2, degrees), ``theta`` (n, 3).
+    ``ratio``, ``x``, ``gamma`` (n, 2, degrees), ``theta`` (n, 3). A
+    walled run's also ``nwall``, a run with boundary particles' ``bset``.
     """
     lines = _read_lines(path)
     layouts = {}
     for lay in (FB_2D, FB_3D_SPHERE, FB_3D_OVOID):
         layouts[line_width(lay)] = lay
         layouts[line_width(lay) + field_width(NWALL[1])] = lay + (NWALL,)  # a walled run's
+        layouts[line_width(lay) + field_width(BSET[1])] = lay + (BSET,)  # boundary particles
     layout = _layout_by_width(path, len(lines[0]) if lines else line_width(FB_2D), layouts, "Fb")
     data = _read_table(lines, layout)
     if layout[0][0] == "hv":

@@ -41,24 +41,27 @@ def test_the_sample_s_platen_files_read_as_two_fitted_grids_of_spheres():
         assert np.all(np.abs(gap.min(axis=1)) < 1e-9)
 
 
-def short_path(nplatn: int, steps: int = 150):
+def short_path(nplatn: int, steps: int = 150, imicro: int = 0):
     """The sample's path cut short: its first segment and ``steps`` time
-    units of the compression, with ``nplatn`` platen files."""
+    units of the compression (F-files at its start with ``imicro``), with
+    ``nplatn`` platen files."""
     sc = scene_from_legacy(RUNFILE, START)
     first, _, loading = sc.segments
     sc.segments = [dataclasses.replace(first, finalv=100.0, ipts=100),
-                   dataclasses.replace(loading, finalv=float(steps), ipts=steps)]  # fmt: skip
+                   dataclasses.replace(loading, finalv=float(steps), ipts=steps,
+                                       imicro=imicro)]  # fmt: skip
     sc.params = dataclasses.replace(sc.params, nplatn=nplatn)
-    sc.plugins["writers"] = []
+    sc.plugins["writers"] = ["ffiles"] if imicro else []
     if nplatn:
         sc.plugin_params[KEY] = {"files": [str(p) for p in PLATENS]}
     return sc
 
 
-def test_the_3d_platen_sample_starts_with_its_platens_on_f():
+def test_the_3d_platen_sample_starts_with_its_platens_on_f(tmp_path):
     from oval_core.run import Run
+    from oval_plugins.writer_ffiles import read_fb
 
-    run = Run(short_path(2))
+    run = Run(short_path(2, imicro=1), out_dir=tmp_path)
     assert run.boundary.name == "external_particles"
     assert run.n == 2000 and run.periodic.tolist() == [1, 0, 1]
     start = run.pos[1800:].copy()
@@ -70,6 +73,10 @@ def test_the_3d_platen_sample_starts_with_its_platens_on_f():
     assert np.all(run.omega[1800:] == 0.0)  # no spin without shear
     columns = run.boundary.output_columns(run)
     assert columns["platen1_stress"] < 0.0 and columns["platen2_stress"] < 0.0
+    # the Fb-file marks each platen sphere with its file
+    fb = read_fb(tmp_path / "Fb002PlatenTriaxial")
+    assert np.bincount(fb["bset"]).tolist() == [1800, 100, 100]
+    assert fb["bset"][1800:1900].tolist() == [1] * 100
     residual = run.last_record["energy_residual"]
     periodic = Run(short_path(0))
     periodic.run()

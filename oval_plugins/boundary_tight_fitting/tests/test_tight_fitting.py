@@ -496,6 +496,19 @@ def test_f_files_after_the_break_carry_the_strip_s_graph(tmp_path):
     assert graph.euler_characteristic() == 0
 
 
+def test_the_fb_file_after_the_break_marks_the_string_particles(tmp_path):
+    from oval_core.run import Run
+    from oval_plugins.writer_ffiles import read_fb
+
+    run = Run(scene([hold(2), hold(2, iflexc=2), hold(2, imicro=1)], writers=["ffiles"]),
+              out_dir=tmp_path)  # fmt: skip
+    run.run()
+    low, high = expected_strings()
+    expected = np.zeros(run.n, dtype=np.int64)
+    expected[low] = expected[high] = 1
+    assert read_fb(tmp_path / "Fb003lattice")["bset"].tolist() == expected.tolist()
+
+
 # ------------------------------------------------------------------ scenes
 def test_the_sample_toml_scene_selects_the_plugin_and_converts_back(tmp_path):
     from oval_core.api import read_runfile, read_scene_toml
