@@ -35,7 +35,9 @@ def snapshot(run, *, graph: bool = True) -> dict:
     (the cumulative totals), ``fabric``, in 2D with ``graph``, ``graph``
     (the :class:`Graph` arrays) and, with rigid walls, ``walls`` (their
     planes and forces and every particle-wall contact: the boundary
-    plugin's ``wall_snapshot``). The key ``attrs`` of any dict holds its
+    plugin's ``wall_snapshot``), with boundary particles ``boundary``
+    (``particle``, ``periodic`` and the arrays of the boundary plugin's
+    ``boundary_snapshot``). The key ``attrs`` of any dict holds its
     scalar attributes. docs/micro.md documents every array.
     """
     import oval_core
@@ -135,6 +137,10 @@ def snapshot(run, *, graph: bool = True) -> dict:
         # keep periodic images; a periodic run's snapshot has no such group
         snap["boundary"] = {"particle": np.asarray(marked(run), dtype=bool),
                             "periodic": np.asarray(run.periodic, dtype=np.int64)}  # fmt: skip
+        own = getattr(run.boundary, "boundary_snapshot", None)
+        if own is not None:
+            # the boundary's own arrays (a membrane's segments, the sets' numbers)
+            snap["boundary"].update(own(run))
     if run.dim == 2 and graph:
         g = particle_graph(run, cell=H)
         arrays = g.to_arrays()

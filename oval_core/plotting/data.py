@@ -168,6 +168,9 @@ class State:
     boundary: np.ndarray | None = None
     #: the directions (0 x1, 1 x2) boundary particles close: no periodic images there
     closed: tuple = ()
+    #: (m, 2, 2) a tight-fitting membrane's segments: start and branch vector
+    #: (the G-file's boundary/membrane_start, membrane_branch); None without
+    membrane: np.ndarray | None = None
 
     @property
     def n(self) -> int:
@@ -279,7 +282,17 @@ def load_state(path: str | Path) -> State:
         else None,
         closed=tuple(int(d) for d in np.flatnonzero(np.asarray(data["boundary"]["periodic"])[:2]
                                                     == 0)) if "boundary" in data else (),
+        membrane=_membrane(data.get("boundary")),
     )  # fmt: skip
+
+
+def _membrane(group) -> np.ndarray | None:
+    """(m, 2, 2) the membrane segments of a G-file's ``boundary`` group, None without."""
+    if group is None or "membrane_start" not in group:
+        return None
+    start = np.asarray(group["membrane_start"], dtype=float).reshape(-1, 3)[:, :2]
+    branch = np.asarray(group["membrane_branch"], dtype=float).reshape(-1, 3)[:, :2]
+    return np.stack([start, branch], axis=1)
 
 
 def check_same_assembly(states: list[State]) -> None:
