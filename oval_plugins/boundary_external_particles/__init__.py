@@ -267,6 +267,10 @@ class ExternalParticles(BoundaryPlugin):
             sets[start:stop] = k
         return sets
 
+    def boundary_snapshot(self, run) -> dict:
+        """The G-file's and archive's ``boundary/set``: :meth:`boundary_sets`."""
+        return {"set": self.boundary_sets(run)}
+
     def periodic_axes(self, run) -> np.ndarray:
         periodic = np.ones(3, dtype=np.int64)
         for s in run.platen_sets:

@@ -432,6 +432,40 @@ class TightFitting(BoundaryPlugin):
             flags[blocks[:, P_PARTICLE].astype(np.int64)] = True
         return flags
 
+    def membrane_segments(self, run) -> tuple[np.ndarray, np.ndarray]:
+        """The membrane (manual §7.2: the branch vectors between consecutive
+        string particles that the boundary stress acts on): ``start`` (m, 3),
+        the centre of a string particle, and ``branch`` (m, 3), to the next
+        one's centre (its image along the strings), for each branch with a
+        mode-1 particle at an end; none before the break or without mode 1."""
+        bparams = run.bparams
+        none = np.zeros((0, 3)), np.zeros((0, 3))
+        if not bparams[B_ACTIVE]:
+            return none
+        blocks = bparams[B_HEADER:].reshape(-1, P_SIZE)
+        axis = int(bparams[B_AXIS])
+        H = run.cell_matrix()
+        period = H[:, 1 - axis] if axis < 2 else np.zeros(3)  # along the strings; a ring: none
+        nlow = int(bparams[B_NLOW])
+        starts, branches = [], []
+        for first, count in ((0, nlow), (nlow, int(bparams[B_NHIGH]))):
+            for s in range(count):
+                block, nxt = blocks[first + s], blocks[first + (s + 1) % count]
+                if block[P_MODE] != 1 and nxt[P_MODE] != 1:
+                    continue
+                i, j = int(block[P_PARTICLE]), int(nxt[P_PARTICLE])
+                starts.append(run.pos[i])
+                branches.append(run.pos[j] - run.pos[i] + block[P_SHIFT] * period)
+        if not starts:
+            return none
+        return np.array(starts, dtype=np.float64), np.array(branches, dtype=np.float64)
+
+    def boundary_snapshot(self, run) -> dict:
+        """The G-file's and archive's ``boundary/membrane_start`` and
+        ``membrane_branch`` (:meth:`membrane_segments`)."""
+        start, branch = self.membrane_segments(run)
+        return {"membrane_start": start, "membrane_branch": branch}
+
     def boundary_work(self, run) -> float:
         """The work of the boundary's forces on the motion relative to the
         mean field since the break (the part V σ:L does not hold)."""

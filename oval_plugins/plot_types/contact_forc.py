@@ -6,7 +6,8 @@ normal force fn (black) or the tangential force with the sign of Fig. 14
 With rigid walls (beyond OVAL) every contact is drawn (the particle graph
 of §20.2 wraps a periodic cell, which walls cut), the walls too, and each
 wall contact's force is a line of the same scale from the particle's centre
-to its contact point on the wall.
+to its contact point on the wall. A tight-fitting membrane is drawn as
+part_posn draws it.
 """
 
 from __future__ import annotations
@@ -15,6 +16,8 @@ import numpy as np
 
 from oval_core.api import PlotType
 from oval_core.api import plot_data as pd
+
+from .part_posn import draw_membrane
 
 
 class ContactForces(PlotType):
@@ -49,6 +52,7 @@ class ContactForces(PlotType):
         if state.walls is None:
             ctx.contact_lines(rows, values, signed=ctx.opts.inorm == 2, caption=caption,
                               name="forces")  # fmt: skip
+            draw_membrane(ctx)
             return
         ctx.draw_walls()
         starts, vectors, wall_values = ctx.wall_force_lines(ctx.opts.inorm)

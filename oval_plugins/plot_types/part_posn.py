@@ -2,7 +2,9 @@
 
 With rigid walls (beyond OVAL) the walls are drawn as thick dark lines and
 the particles touching them are filled blue; the boundary particles of
-external-particle platens are filled blue too."""
+external-particle platens and tight-fitting strings are filled blue too,
+and a tight-fitting membrane (§7.2: the branch vectors between consecutive
+string particles) is drawn as a dark blue line through their centres."""
 
 from __future__ import annotations
 
@@ -12,6 +14,20 @@ from oval_core.api import PlotType
 
 #: the fill of particles touching a rigid wall
 BOUNDARY_FILL = "#9ecae1"
+#: a tight-fitting membrane's line: colour and width (pt)
+MEMBRANE_COLOUR = "#08519c"
+MEMBRANE_WIDTH = 1.5
+
+
+def draw_membrane(ctx, state=None) -> None:
+    """The tight-fitting membrane of ``state`` (none without one): its
+    segments from string particle to string particle."""
+    state = ctx.ref if state is None else state
+    membrane = getattr(state, "membrane", None)
+    if membrane is None or not len(membrane):
+        return
+    group = ctx.canvas.layer("membrane")
+    ctx.canvas.lines(group, membrane[:, 0], membrane[:, 1], MEMBRANE_WIDTH, MEMBRANE_COLOUR)
 
 
 class ParticlePositions(PlotType):
@@ -35,6 +51,7 @@ class ParticlePositions(PlotType):
             fill[state.boundary] = BOUNDARY_FILL
         ctx.canvas.particles(group, state, index, fill=fill, stroke="black", width=0.5)
         ctx.draw_walls()
+        draw_membrane(ctx)
         ctx.particle_labels(index)
 
 

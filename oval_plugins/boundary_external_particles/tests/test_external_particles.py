@@ -424,18 +424,21 @@ def test_g_files_and_part_posn_mark_the_platen_particles(tmp_path, monkeypatch):
     assert shifts and all(float(dy) == 0.0 for _, dy in shifts)
 
 
-def test_the_f_files_mark_each_platen_particle_with_its_file(tmp_path):
+def test_the_f_files_and_g_files_mark_each_platen_particle_with_its_file(tmp_path):
+    from oval_core.plotting.data import load_state
     from oval_core.run import Run
     from oval_plugins.writer_ffiles import read_fb
 
     sc = column(tmp_path, [Segment(icontr="000000", defrat=(0, -1e-5, 0, 0, 0, 0), igoal=70,
-                                   finalv=20.0, ipts=10, imicro=1)])  # fmt: skip
-    sc.plugins["writers"] = ["ffiles"]
+                                   finalv=20.0, ipts=10, imicro=1, iplot=1)])  # fmt: skip
+    sc.plugins["writers"] = ["ffiles", "gfile"]
     Run(sc, out_dir=tmp_path).run()
     fb = read_fb(tmp_path / "Fb001column")
     # bset: 0 inside, k for the k-th platen file (bottom, then top)
     assert fb["bset"].tolist() == [0, 0, 0, 1, 2]
     assert fb["x"].shape == (5, 2)
+    state = load_state(next(tmp_path.glob("G*column*")))
+    assert np.asarray(state.raw["boundary"]["set"]).tolist() == [0, 0, 0, 1, 2]
 
 
 REPO = Path(__file__).resolve().parents[3]

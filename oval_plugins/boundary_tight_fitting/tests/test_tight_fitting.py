@@ -471,6 +471,39 @@ def test_g_files_and_part_posn_mark_the_string_particles(tmp_path, monkeypatch):
     assert "tight_low_stress" in afile and "tight_area" in afile
 
 
+def test_g_files_archives_and_plots_carry_the_membrane(tmp_path, monkeypatch):
+    import h5py
+
+    from oval_core.plotting.data import load_state
+    from oval_core.run import Run
+
+    sc = scene([hold(2), hold(2, iflexc=1), hold(2, iplot=1)], writers=["gfile", "hdf5"])
+    run = Run(sc, out_dir=tmp_path)
+    run.run()
+    state = load_state(sorted(tmp_path.glob("G*lattice*"))[-1])
+    # one segment per string particle, to the next (the last to the first's image)
+    assert state.membrane.shape == (2 * ROWS, 2, 2)
+    low, _ = expected_strings()
+    assert np.allclose(state.membrane[:ROWS, 0], state.pos[low])
+    period = run.cell_matrix()[:2, 1]
+    assert np.allclose(state.membrane[:ROWS, 1].sum(axis=0), period)
+    assert np.allclose(state.membrane[ROWS:, 1].sum(axis=0), period)
+    with h5py.File(tmp_path / "lattice.h5") as archive:
+        snaps = archive["snapshots"]
+        last = snaps[sorted(snaps)[-1]]["boundary"]
+        assert last["membrane_branch"].shape == (2 * ROWS, 3)
+    monkeypatch.chdir(tmp_path)
+    gfile = sorted(tmp_path.glob("G*lattice*"))[-1]
+    for kind in ("part_posn", "contact_forc"):
+        result = oval(["plot", "--type", kind, str(gfile), "-o", "pp"])
+        assert result.exit_code == 0, result.output
+        assert 'class="membrane"' in (tmp_path / f"pp_{kind}.svg").read_text()
+    # displacement-controlled sides have no membrane
+    run = Run(scene([hold(2), hold(2, iflexc=2)]))
+    run.run()
+    assert run.boundary.membrane_segments(run)[0].shape == (0, 3)
+
+
 def test_a_periodic_scene_does_not_import_the_plugin():
     import subprocess
     import sys
