@@ -52,6 +52,43 @@ ROUND_SHAPES = {"circle": (), "sphere": (), "ellipse": (1.0,)}
 KEY = "boundary.external_particles"
 
 
+def _refuse_platens_held_already(assembly, sets, dim: int) -> None:
+    """Refuse a start file whose last particles are these platens again: an
+    end D-file of a platen run holds the platen particles as ordinary ones,
+    so appending the platen files again would give every platen twice. They
+    are recognised by their radii (the files', in order) and their centres,
+    an affine image of the files' (the constrained platens follow F) with a
+    map near the identity; fewer particles than that map has unknowns are
+    not judged (any few points fit one)."""
+    total = sum(s.radius.size for s in sets)
+    if assembly.n <= total or total <= dim + 1:
+        return
+    radius = np.concatenate([s.radius for s in sets])
+    if not np.allclose(assembly.shape_params[-total:, 0], radius, rtol=1e-9, atol=0.0):
+        return
+    start = np.vstack([s.positions for s in sets])[:, :dim]
+    held = np.array(assembly.positions[-total:, :dim], dtype=np.float64)
+    xcell = np.asarray(assembly.xcell, dtype=np.float64)
+    bounded = {s.idirec for s in sets}
+    for d in range(dim):
+        if d not in bounded:  # a periodic direction: the file may hold another image
+            shift = held[:, d] - start[:, d]
+            held[:, d] -= xcell[d, d] * np.round((shift - np.median(shift)) / xcell[d, d])
+    design = np.column_stack([start, np.ones(total)])
+    fit, *_ = np.linalg.lstsq(design, held, rcond=None)
+    misfit = float(np.max(np.abs(design @ fit - held)))
+    scale = float(np.max(np.abs(np.diag(xcell)[:dim])))
+    if misfit <= 1e-6 * scale and np.linalg.norm(fit[:dim].T - np.eye(dim)) < 0.5:
+        names = ", ".join(s.source for s in sets)
+        raise InputError(
+            f"its last {total} particles are the platen particles of {names} (an end D-file "
+            "of a platen run holds them as ordinary particles), so the platens would be there "
+            "twice; start from the D-file the platen run started from, or continue it from "
+            "its C-file (iend = 3, then istart = 3)",
+            file=assembly.source or None, field="nplatn",
+        )  # fmt: skip
+
+
 class ExternalParticles(BoundaryPlugin):
     name = "external_particles"
     kernel_module = "oval_plugins.boundary_external_particles.kernels"
@@ -126,6 +163,7 @@ class ExternalParticles(BoundaryPlugin):
             return self._restarted_scene(run)
         sets = [read_platen_file(name, dim) for name in self.file_names(scene)]
         a = scene.assembly
+        _refuse_platens_held_already(a, sets, dim)
         # kept on the run, not the plugin (one plugin object serves every run)
         run.platen_sets, run.platen_start = sets, a.n
         positions = np.vstack([a.positions] + [s.positions for s in sets])

@@ -82,3 +82,24 @@ def test_the_3d_platen_sample_starts_with_its_platens_on_f(tmp_path):
     periodic.run()
     # 2.5e-3 against the periodic run's 3.2e-3 (the energies are small yet)
     assert residual < 1.5 * periodic.last_record["energy_residual"]
+
+
+def test_an_end_d_file_of_a_platen_run_is_refused_with_the_same_platen_files(tmp_path):
+    """An end D-file (iend = 1) holds the platen particles as ordinary ones:
+    starting a run from it with the same platen files would give each platen
+    twice, and is refused in one line saying so and what to do."""
+    from oval_core.api import InputError
+    from oval_core.formats.dfile import read_dfile
+    from oval_core.run import Run
+
+    run = Run(short_path(2, steps=20), out_dir=tmp_path)
+    run.run()
+    end = run.write_end_file(1)
+    again = short_path(2, steps=20)
+    again.assembly = read_dfile(end)
+    with pytest.raises(InputError, match="last 200 particles are the platen particles") as error:
+        Run(again)
+    assert error.value.field == "nplatn" and "C-file" in str(error.value)
+    assert "\n" not in str(error.value)
+    # the D-file the platen run started from is taken as before
+    assert Run(short_path(2, steps=20)).n == 2000
