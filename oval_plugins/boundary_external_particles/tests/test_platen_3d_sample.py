@@ -1,8 +1,10 @@
 """The platen-confined 3D sample (samples/runfiles/PlatenTriaxial on
 samples/startfiles/Dspheres_1800 between samples/platens/Pspheres_1800_bottom
 and _top): its files read, each platen sphere was fitted to touch the
-assembly without overlap, and a short stretch of its path runs with the
-platens on F and the energy residual at the periodic run's level."""
+assembly without overlap, a short stretch of its path runs with the
+platens on F, the Fb-file marking them and the energy residual at the
+periodic run's level, and its end D-file, which holds the platens, is
+refused with the platen files."""
 
 from __future__ import annotations
 
