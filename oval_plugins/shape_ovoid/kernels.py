@@ -85,12 +85,15 @@ FAST_TRIES = 4
 SWEEP_CAP = 40  # torus–torus Newton sweeps before giving up on a start
 SWEEP_TOL = 1e-14  # a Newton step below this (radians) has converged
 # after a full Newton step below this (radians) the normal is left ~ K·step²
-# from the minimum (quadratic convergence; K ~ 1–10 for Table 5's shapes: 1e-8
-# to 1e-7 rad), and g ~ its square (≤ 1e-14 of a radius): stop there. A warm
-# start is 1e-6–1e-4 rad from the new normal, so a touching pair mostly takes
-# one sweep (1e-5 took two: 1.94 sweeps per torus–torus contact against 1.06,
-# and the same chi1, energy residual and peak strength to 5 digits after 2000
-# steps of the prolate sample)
+# from the minimum (quadratic convergence) and g ~ its square: stop there. On
+# the 2550 torus–torus contacts of DProlate_1800 after 1500 steps of the cost
+# path, one sweep from a start 4·10⁻⁵ rad off leaves the normal within
+# 8·10⁻¹⁰ rad of the converged one (median 8·10⁻¹¹; K ≈ 0.5), and a start
+# 10⁻⁴ rad off takes 1.5 sweeps and ends within 6.5·10⁻⁹. A warm start is
+# 10⁻⁶–10⁻⁴ rad from the new normal, so a touching pair mostly takes one sweep
+# (with 1e-5 it took two: 1.94 sweeps per torus–torus contact on the cost path
+# against 1.06, and chi1, the energy residual and the peak strength the same
+# to 5 digits after 2000 steps)
 SWEEP_DONE = 1e-4
 MAX_STEP = 0.5  # radians: the longest Newton step on the sphere
 # a Newton step below this (radians) is taken as the last without a line search

@@ -268,3 +268,42 @@ def test_a_warm_start_finds_the_cold_contact():
                 assert sweeps <= 2
         touching += bool(cold[0])
     assert touching > 100 and warm_torus > 10
+
+
+def test_one_sweep_from_a_step_old_normal_is_converged():
+    """The torus–torus iteration stops after a full Newton step below
+    SWEEP_DONE: started 4e-5 rad off the converged normal (a time step's
+    turn on the cost path) it takes one sweep, and that sweep leaves the
+    normal within 1e-8 rad of the fully converged one (quadratic
+    convergence: measured ≤ 8e-10 on DProlate_1800's contacts), the overlap
+    to 1e-12 of the radius; started 3e-3 rad off it ends as close. A stop
+    loose enough to end before converging (the second start), or one that
+    spends a second sweep on the first, fails here."""
+    from oval_plugins.shape_ovoid import kernels as k
+
+    rng = np.random.default_rng(11)
+    poses = shape_poses(SPEC, seed=5, pairs=20, per_pair=25)
+    checked = 0
+    for pose in poses:
+        b = pose.b
+        cold, _, kind, _ = contact_with_sweeps(pose.params, pose.orient, 0, 1, *b)
+        if not cold[0] or kind != 3:
+            continue
+        exact = np.array(cold[2:5])
+        for _ in range(3):  # warm solves from the answer polish it to round-off
+            again, _, _, _ = k.contact_from(pose.params, pose.orient, 0, 1, *b, *exact, 1.0)
+            exact = np.array(again[2:5])
+        tangent = rng.normal(size=3)
+        tangent -= tangent.dot(exact) * exact
+        tangent /= np.linalg.norm(tangent)
+        for off, most in ((4e-5, 1), (3e-3, 3)):
+            start = exact * math.cos(off) + tangent * math.sin(off)
+            warm, sweeps, warm_kind, _ = k.contact_from(pose.params, pose.orient, 0, 1, *b,
+                                                        *start, 1.0)  # fmt: skip
+            if warm_kind != 3:
+                continue
+            checked += 1
+            assert sweeps <= most, off
+            assert np.linalg.norm(np.array(warm[2:5]) - exact) < 1e-8, off
+            assert warm[1] == pytest.approx(again[1], abs=1e-12 * pose.params[0, k.P_BOUND])
+    assert checked > 100
