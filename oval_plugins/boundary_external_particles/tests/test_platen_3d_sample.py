@@ -105,3 +105,31 @@ def test_an_end_d_file_of_a_platen_run_is_refused_with_the_same_platen_files(tmp
     assert "\n" not in str(error.value)
     # the D-file the platen run started from is taken as before
     assert Run(short_path(2, steps=20)).n == 2000
+
+
+@pytest.mark.slow
+def test_the_sample_triaxial_compression_between_platens(tmp_path):
+    """samples/runfiles/PlatenTriaxial as docs/boundaries.md reports it."""
+    from oval_core.api import hookimpl
+    from oval_core.run import Run
+
+    sc = scene_from_legacy(RUNFILE, START)
+    sc.plugin_params[KEY] = {"files": [str(p) for p in PLATENS]}
+    sc.plugins["writers"] = []
+    records = []
+
+    class Recorder:
+        @hookimpl
+        def oval_output(self, run, record):
+            records.append((record["timer"], np.diag(record["stress"]).copy(),
+                            record["energy_residual"]))  # fmt: skip
+
+    run = Run(sc, out_dir=tmp_path)
+    run.registry.manager.register(Recorder())
+    run.run()
+    loading = [r for r in records if r[0] >= 400.0]
+    p0 = -loading[0][1].mean()
+    q = [((s[0] + s[2]) / 2 - s[1]) / p0 for _, s, _ in loading]
+    assert max(q) == pytest.approx(2.247, abs=0.02)
+    assert q[-1] == pytest.approx(2.11, abs=0.02)
+    assert records[-1][2] < 1e-3
