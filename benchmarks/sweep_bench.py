@@ -23,6 +23,12 @@ do not.
     python benchmarks/sweep_bench.py                 # 16 runs, as the issue asks
     python benchmarks/sweep_bench.py --quick         # 8 runs of a quarter of the path
     python benchmarks/sweep_bench.py --work DIR      # keep (and reuse) the series in DIR
+    python benchmarks/sweep_bench.py --repeat 3      # serial, sweep, serial, sweep, …
+
+With ``--repeat N`` the serial runs and the sweep alternate N times (this
+VM's speed drifts from minute to minute: a ratio from one pair of
+measurements can be off by 10 % either way); the line then has every
+pair's ratio and their median (``ratio``).
 """
 
 from __future__ import annotations
@@ -117,6 +123,8 @@ def main() -> int:
     parser.add_argument("--work", type=Path, default=None,
                         help="folder of the series and outputs (default: temporary)")  # fmt: skip
     parser.add_argument("--seed", type=int, default=11)
+    parser.add_argument("--repeat", type=int, default=1,
+                        help="alternate the serial runs and the sweep this many times")  # fmt: skip
     args = parser.parse_args()
     from oval_core.apps import sweep
 
@@ -127,13 +135,17 @@ def main() -> int:
     stem = make_series(work, members, 1000, args.seed)
     spec_path = write_spec(work, stem, members, frictions, args.quick)
     outs = {label: work / f"{label}.out" for label in ("serial", "parallel")}
-    for out in outs.values():
-        shutil.rmtree(out, ignore_errors=True)
     load = {"before": os.getloadavg()[0]}
-    serial_s, results = serial(spec_path, outs["serial"])
-    load["after_serial"] = os.getloadavg()[0]
-    parallel_s = parallel(spec_path, outs["parallel"], args.workers)
-    load["after_parallel"] = os.getloadavg()[0]
+    pairs = []
+    for _ in range(max(1, args.repeat)):
+        for out in outs.values():
+            shutil.rmtree(out, ignore_errors=True)
+        serial_s, results = serial(spec_path, outs["serial"])
+        load["after_serial"] = os.getloadavg()[0]
+        parallel_s = parallel(spec_path, outs["parallel"], args.workers)
+        load["after_parallel"] = os.getloadavg()[0]
+        pairs.append((serial_s, parallel_s))
+    ratios = [p / s for s, p in pairs]
     spec = sweep.load_spec(spec_path, out=outs["serial"])
     serial_ds = sweep.write_outputs(spec, sweep.expand(spec), results)
     parallel_ds = sweep.open_dataset(outs["parallel"] / sweep.DATASET_FILE)
@@ -141,8 +153,10 @@ def main() -> int:
     ok = int((np.asarray(parallel_ds["status"].values, dtype=str) == "ok").sum())
     print(json.dumps({
         "runs": len(results), "ok": ok, "workers": args.workers, "quick": args.quick,
-        "serial_s": round(serial_s, 2), "parallel_s": round(parallel_s, 2),
-        "ratio": round(parallel_s / serial_s, 3), "target_ratio": 0.55,
+        "serial_s": [round(s, 2) for s, _ in pairs] if len(pairs) > 1 else round(serial_s, 2),
+        "parallel_s": [round(p, 2) for _, p in pairs] if len(pairs) > 1 else round(parallel_s, 2),
+        "ratio": round(float(np.median(ratios)), 3), "target_ratio": 0.55,
+        **({"ratios": [round(r, 3) for r in ratios]} if len(pairs) > 1 else {}),
         "statistics_bit_equal": equal, "differ": differ[:5],
         "loadavg_1min": {k: round(v, 2) for k, v in load.items()}, "cores": os.cpu_count(),
     }))  # fmt: skip
