@@ -73,6 +73,22 @@ class Strings:
     cut: int
 
 
+
+def _face_successors(origin: np.ndarray, angle: np.ndarray) -> np.ndarray:
+    """The rotation system of a graph's half-edges (2k and 2k + 1 the two
+    halves of edge k, leaving vertex ``origin`` at ``angle``): for each
+    half-edge, the next one around the face on its left — the half-edge
+    clockwise from its twin around the twin's origin."""
+    count = origin.size
+    order = np.lexsort((angle, origin))
+    first = np.searchsorted(origin[order], origin[order], side="left")
+    last = np.searchsorted(origin[order], origin[order], side="right") - 1
+    position = np.arange(count)
+    previous = np.where(position == first, last, position - 1)
+    cw = np.empty(count, dtype=np.int64)
+    cw[order] = order[previous]
+    return cw[np.arange(count) ^ 1]
+
 def _prune(n, a, b, keep):
     """Drop, repeatedly, the edges at particles with fewer than two; returns
     the kept edge mask and how many particles were pruned."""
@@ -102,15 +118,7 @@ def _winding_walks(a, b, branch, shift_p, edges):
     angle[1::2] = np.arctan2(-br[:, 1], -br[:, 0])
     step = np.empty(2 * E, dtype=np.int64)  # image shift along the half-edge
     step[0::2], step[1::2] = sp, -sp
-    # rotation system: the next half-edge clockwise around each origin
-    order = np.lexsort((angle, origin))
-    first = np.searchsorted(origin[order], origin[order], side="left")
-    last = np.searchsorted(origin[order], origin[order], side="right") - 1
-    position = np.arange(2 * E)
-    previous = np.where(position == first, last, position - 1)
-    cw = np.empty(2 * E, dtype=np.int64)
-    cw[order] = order[previous]
-    nxt = cw[np.arange(2 * E) ^ 1]  # the face on the left, walked counter-clockwise
+    nxt = _face_successors(origin, angle)  # the face on the left, walked counter-clockwise
     seen = np.zeros(2 * E, dtype=bool)
     walks = []
     for start in range(2 * E):
@@ -229,15 +237,7 @@ def _faces(a, b, branch, edges):
     origin[0::2], origin[1::2] = v1, v2
     vector = np.empty((2 * E, 2))
     vector[0::2], vector[1::2] = br, -br
-    angle = np.arctan2(vector[:, 1], vector[:, 0])
-    order = np.lexsort((angle, origin))
-    first = np.searchsorted(origin[order], origin[order], side="left")
-    last = np.searchsorted(origin[order], origin[order], side="right") - 1
-    position = np.arange(2 * E)
-    previous = np.where(position == first, last, position - 1)
-    cw = np.empty(2 * E, dtype=np.int64)
-    cw[order] = order[previous]
-    nxt = cw[np.arange(2 * E) ^ 1]
+    nxt = _face_successors(origin, np.arctan2(vector[:, 1], vector[:, 0]))
     seen = np.zeros(2 * E, dtype=bool)
     walks = []
     for start in range(2 * E):
