@@ -92,6 +92,17 @@ def _wrong_arms(params, orient, i, j, bx, by, bz):
     return _circle(params, i, j, bx, by, arm_shift=0.5 * params[i, 0])
 
 
+@njit
+def _real_circle(params, orient, i, j, bx, by, bz):
+    return _circle(params, i, j, bx, by)
+
+
+@njit
+def _second_point_off(params, orient, i, j, bx, by, bz, point):
+    """Two contact points, the second with its arm moved off the contact point."""
+    return _circle(params, i, j, bx, by, arm_shift=0.5 * params[i, 0] if point == 1 else 0.0)
+
+
 def circle_outline(body, k):
     r = float(body.shape_params[k, 0])
     return outline_from_curve(lambda t: np.column_stack([r * np.cos(t), r * np.sin(t)]))
@@ -128,6 +139,10 @@ SHAPE_CASES = [
     ("check_outline_agreement", "brute-force outline agreement", dict(kernel=_wrong_sign)),
     ("check_dfile_round_trip", "D-file round trip", dict(dfile_rows=_swapped_rows)),
     ("check_mass_properties", "mass/inertia sanity", dict(build=_square_area)),
+    ("check_contact_points", "contact points",
+     dict(contact_points=2, kernel_module=kernel_module(
+         "oval_kit_broken_contact_points", pair_contact=_real_circle,
+         pair_contact_point=_second_point_off))),
 ]  # fmt: skip
 
 

@@ -126,6 +126,23 @@ def _random_orient(rng, dim: int, near=None) -> np.ndarray:
     return row
 
 
+def _random_rotation(rng, dim: int, pose):
+    """A random rotation of the pair: its matrix (3, 3) and the pose's two
+    orientation rows turned by it (an angle in 2D, a unit quaternion in 3D)."""
+    if dim == 2:
+        turn = rng.uniform(-math.pi, math.pi)
+        rot = np.eye(3)
+        rot[:2, :2] = [[math.cos(turn), -math.sin(turn)], [math.sin(turn), math.cos(turn)]]
+    else:
+        turn = rng.normal(size=4)
+        turn /= np.linalg.norm(turn)
+        rot = ref.quaternion_matrix(turn)
+    orient = pose.orient.copy()
+    for k in (0, 1):
+        orient[k] = _turn(pose.orient[k], dim, turn)
+    return rot, orient
+
+
 def _turn(row: np.ndarray, dim: int, turn) -> np.ndarray:
     """An orientation row turned by ``turn`` (an angle in 2D, a quaternion in 3D)."""
     out = row.copy()
@@ -381,17 +398,7 @@ def check_rigid_motion_invariance(spec: ShapeSpec) -> None:
     dim = spec.dim
     checked = 0
     for index, pose, one in _touching(spec):
-        if dim == 2:
-            turn = rng.uniform(-math.pi, math.pi)
-            rot = np.eye(3)
-            rot[:2, :2] = [[math.cos(turn), -math.sin(turn)], [math.sin(turn), math.cos(turn)]]
-        else:
-            turn = rng.normal(size=4)
-            turn /= np.linalg.norm(turn)
-            rot = ref.quaternion_matrix(turn)
-        orient = pose.orient.copy()
-        for k in (0, 1):
-            orient[k] = _turn(pose.orient[k], dim, turn)
+        rot, orient = _random_rotation(rng, dim, pose)
         # a translation by a large offset: b formed from the moved positions
         offset = np.zeros(3)
         offset[:dim] = rng.uniform(-1e3, 1e3, dim)
@@ -572,20 +579,7 @@ def check_contact_points(spec: ShapeSpec) -> None:
             if bad:
                 raise spec.fail(prop, f"{where}, point {k}: {bad}")
         # a rigid motion: every point turns with the bodies, at its own index
-        turn = rng.uniform(-math.pi, math.pi)
-        rot = np.eye(3)
-        if dim == 2:
-            rot[:2, :2] = [[math.cos(turn), -math.sin(turn)], [math.sin(turn), math.cos(turn)]]
-            orient = pose.orient.copy()
-            for k in (0, 1):
-                orient[k] = _turn(pose.orient[k], dim, turn)
-        else:
-            q = rng.normal(size=4)
-            q /= np.linalg.norm(q)
-            rot = ref.quaternion_matrix(q)
-            orient = pose.orient.copy()
-            for k in (0, 1):
-                orient[k] = _turn(pose.orient[k], dim, q)
+        rot, orient = _random_rotation(rng, dim, pose)
         b = rot @ pose.b
         for k, r in enumerate(results):
             moved = at(k, b=b, orient=orient)
