@@ -169,11 +169,23 @@ class ScreenWriter(WriterPlugin):
 
     def __init__(self) -> None:
         self._progress: dict[int, tuple[Progress, int]] = {}
+        self._warned: dict[int, int] = {}  # per run: how many of its warnings are shown
+
+    def _new_warnings(self, run) -> None:
+        """Warnings a run gave after its start (a boundary made mid-run, say),
+        printed where they arose, above the next table row."""
+        warnings = getattr(run, "warnings", None) or []
+        shown = self._warned.get(id(run), 0)
+        for message in warnings[shown:]:
+            for line in warning_block(message):
+                _echo(line)
+        self._warned[id(run)] = len(warnings)
 
     @hookimpl
     def oval_run_start(self, run) -> None:
         for line in start_lines(run):
             _echo(line)
+        self._warned[id(run)] = len(getattr(run, "warnings", None) or [])
         _echo("Some diagnostic information during this run:")
         _echo()
         _echo(table_header())
@@ -201,6 +213,7 @@ class ScreenWriter(WriterPlugin):
 
     @hookimpl
     def oval_output(self, run, record: dict) -> None:
+        self._new_warnings(run)
         _echo(table_row(record))
         entry = self._progress.get(id(run))
         if entry is not None:
@@ -215,5 +228,7 @@ class ScreenWriter(WriterPlugin):
         entry = self._progress.pop(id(run), None)
         if entry is not None:
             entry[0].stop()
+        self._new_warnings(run)
+        self._warned.pop(id(run), None)
         for line in end_lines(summary):
             _echo(line)

@@ -211,3 +211,22 @@ def test_conformance(spec, check):
     """The kit's writer checks: the table reaches standard output, and a run
     stopped by an error still ends cleanly."""
     check(spec)
+
+
+def test_a_warning_given_mid_run_is_printed_above_the_next_row(tmp_path, capsys):
+    """A run's warnings after its start (tight-fitting boundaries made at a
+    segment's start, with what the cut left outside the strings) reach the
+    screen once, above the next table row; a run without any prints none."""
+    writer = ScreenWriter()
+    run = fake_run(tmp_path)
+    run.warnings = []
+    writer.oval_run_start(run=run)
+    writer.oval_output(run=run, record=RECORDS[0])
+    run.warnings.append("Tight-fitting boundaries on the x1 faces: 3 particles left outside")
+    writer.oval_output(run=run, record=RECORDS[1])
+    writer.oval_output(run=run, record=RECORDS[2])
+    writer.oval_run_end(run=run, summary=SUMMARY_END)
+    out = capsys.readouterr().out
+    assert out.count("3 particles left outside") == 1
+    assert out.index("3 particles left outside") < out.index(EXPECTED_ROWS[1])
+    assert out.index(EXPECTED_ROWS[0]) < out.index("3 particles left outside")
