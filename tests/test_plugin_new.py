@@ -32,14 +32,16 @@ def make_venv(folder: Path) -> Path:
 
 @pytest.fixture(scope="module")
 def generated(tmp_path_factory):
-    """shape, contact and writer plugins named capsule, installed in a fresh virtualenv."""
+    """shape, contact and writer plugins named pebble, installed in a fresh virtualenv
+    (a name no installed distribution has: samples/plugins/oval-shape-capsule is
+    installed where CI runs this)."""
     root = tmp_path_factory.mktemp("plugins")
     runner = CliRunner()
     folders = []
     for kind in ("shape", "contact", "writer"):
-        result = runner.invoke(main, ["plugin", "new", kind, "capsule", "--dir", str(root)])
+        result = runner.invoke(main, ["plugin", "new", kind, "pebble", "--dir", str(root)])
         assert result.exit_code == 0, result.output
-        folders.append(root / f"oval-{kind}-capsule")
+        folders.append(root / f"oval-{kind}-pebble")
     python = make_venv(root / "venv")
     install = [str(python), "-m", "pip", "install", "--no-deps", "-q"]
     for folder in folders:
@@ -50,16 +52,16 @@ def generated(tmp_path_factory):
 
 
 def test_the_distribution_has_its_entry_point_kernel_tests_and_readme(tmp_path):
-    folder = new_plugin("shape", "capsule", tmp_path)
-    assert folder.name == "oval-shape-capsule"
+    folder = new_plugin("shape", "pebble", tmp_path)
+    assert folder.name == "oval-shape-pebble"
     pyproject = (folder / "pyproject.toml").read_text()
-    assert '"shape.capsule" = "oval_shape_capsule:plugin"' in pyproject
-    kernels = (folder / "oval_shape_capsule" / "kernels.py").read_text()
+    assert '"shape.pebble" = "oval_shape_pebble:plugin"' in pyproject
+    kernels = (folder / "oval_shape_pebble" / "kernels.py").read_text()
     assert "def pair_contact(params, orient, i, j, bx, by, bz):" in kernels
     assert "Contract" in kernels
-    test = (folder / "tests" / "test_capsule.py").read_text()
+    test = (folder / "tests" / "test_pebble.py").read_text()
     assert "from oval_core.testing import ShapeSpec" in test
-    assert "oval plugin new shape capsule" in (folder / "README.md").read_text()
+    assert "oval plugin new shape pebble" in (folder / "README.md").read_text()
 
 
 def test_oval_plugins_lists_the_installed_plugins(generated):
@@ -68,11 +70,11 @@ def test_oval_plugins_lists_the_installed_plugins(generated):
                              text=True, check=True).stdout  # fmt: skip
     rows = {tuple(line.split()[:3]) for line in listing.splitlines()}
     for kind in ("shape", "contact", "writer"):
-        assert (kind, "capsule", "entry") in rows, listing
+        assert (kind, "pebble", "entry") in rows, listing
     # and this environment is left as it was
     here = subprocess.run([sys.executable, "-m", "oval_core.cli", "plugins"], capture_output=True,
                           text=True, check=True).stdout  # fmt: skip
-    assert "capsule" not in here
+    assert "pebble" not in here
 
 
 def test_the_generated_tests_pass_as_generated(generated):
@@ -89,7 +91,7 @@ def test_the_generated_tests_pass_as_generated(generated):
 @pytest.mark.parametrize("args, message", [
     (["boundary", "wall"], "no template for kind 'boundary'; expected one of shape, contact, "
                            "writer"),
-    (["shape", "Capsule"], "'Capsule': expected a lower-case name"),
+    (["shape", "Pebble"], "'Pebble': expected a lower-case name"),
     (["shape", "2d"], "'2d': expected a lower-case name"),
 ])  # fmt: skip
 def test_a_bad_kind_or_name_is_one_line_and_exit_2(tmp_path, args, message):
@@ -100,10 +102,10 @@ def test_a_bad_kind_or_name_is_one_line_and_exit_2(tmp_path, args, message):
 
 
 def test_an_existing_folder_is_not_overwritten(tmp_path):
-    new_plugin("writer", "capsule", tmp_path)
-    readme = tmp_path / "oval-writer-capsule" / "README.md"
+    new_plugin("writer", "pebble", tmp_path)
+    readme = tmp_path / "oval-writer-pebble" / "README.md"
     readme.write_text("mine")
-    result = CliRunner().invoke(main, ["plugin", "new", "writer", "capsule", "--dir",
+    result = CliRunner().invoke(main, ["plugin", "new", "writer", "pebble", "--dir",
                                        str(tmp_path)])  # fmt: skip
     assert result.exit_code == 2 and "exists already" in result.output
     assert readme.read_text() == "mine"
