@@ -646,6 +646,29 @@ def pair_contact(params, orient, i, j, bx, by, bz):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
+def _warm_torus_torus(bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si, sj, limit, wx, wy, wz):
+    """:func:`_contact`'s first try from a touching pair's last normal ``w``
+    when both pieces of ``w`` are tori and the solve gives a qualifying
+    critical point with 0 < g < ``limit``: (its contract tuple, the sweeps
+    spent); otherwise (``_APART``, 0), and the caller runs :func:`_contact`."""
+    yi, rci, xi, rti, cbi, _, _ = si
+    yj, rcj, xj, rtj, cbj, _, _ = sj
+    if (_piece(wx * aix + wy * aiy + wz * aiz, cbi) != TORUS
+            or _piece(-(wx * ajx + wy * ajy + wz * ajz), cbj) != TORUS):  # fmt: skip
+        return _APART, 0
+    mx, my, mz, value, sweeps, ok, ci, cj, sin_i, sin_j = torus_torus(
+        wx, wy, wz, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, xi, xj, -(rti + rtj), cbi, cbj
+    )
+    g = rti + rtj + value
+    if not (ok and _in_piece(mx * aix + my * aiy + mz * aiz, TORUS, cbi)
+            and _in_piece(-(mx * ajx + my * ajy + mz * ajz), TORUS, cbj)
+            and 0.0 < g < limit):  # fmt: skip
+        return _APART, 0
+    return (_result(mx, my, mz, g, TORUS, TORUS, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si,
+                    sj, ci, cj, sin_i, sin_j), sweeps)  # fmt: skip
+
+
+@njit(cache=True, inline="always", error_model="numpy")
 def pair_contact_history(params, orient, i, j, bx, by, bz, hist, e, column):
     """:func:`pair_contact` with the pair's geometry history (the shape
     declares ``geometry_history = GEOMETRY_HISTORY``): ``hist[e, column:
@@ -670,6 +693,22 @@ def pair_contact_history(params, orient, i, j, bx, by, bz, hist, e, column):
         if _overlap(wx, wy, wz, bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si, sj) <= 0.0:
             return _APART
         touched = 1.0  # not separating: the solve need not test it again
+    elif touched > 0.0:
+        # touching at the last solve, most often torus to torus: that solve
+        # from the last normal, inlined (the call to _contact and its return
+        # were a seventh of a touching pair's time); anything else — other
+        # pieces, a normal that left a span, a separation or a deep overlap —
+        # is left to _contact from the same start (the same result; inlined,
+        # _result takes the step kernel's contraction flags: round-off apart)
+        result = _warm_torus_torus(bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si, sj, limit,
+                                   wx, wy, wz)  # fmt: skip
+        if result[0][0]:
+            hist[e, column], hist[e, column + 1], hist[e, column + 2] = result[0][2:5]
+            hist[e, column + 3] = 1.0
+            hist[e, column + H_SWEEPS] = result[1]
+            hist[e, column + H_KIND] = 3
+            hist[e, column + H_CAPPED] = 0.0
+            return result[0]
     result, sweeps, kind, capped = _contact(
         bx, by, bz, aix, aiy, aiz, ajx, ajy, ajz, si, sj, limit, wx, wy, wz, touched
     )
