@@ -300,10 +300,13 @@ class TightFitting(BoundaryPlugin):
         # the contacts across the seam take their stored energy with them: the
         # boundary's work, so that the energy balance holds across the break
         run.bparams[B_WORK] = self._stored_energy(run) - stored
+        found = (f"a ring of {strings.low.size} particles" if axis == 2 else
+                 f"strings of {strings.low.size} and {strings.high.size} particles")  # fmt: skip
         run.warnings.append(
-            f"Tight-fitting boundaries on the {SIDES[axis]} (segment {run.istep}): strings of "
-            f"{strings.low.size} and {strings.high.size} particles, {strings.cut} contacts "
-            f"across the seam removed, {strings.outside} particles left outside the strings"
+            f"Tight-fitting boundaries on the {SIDES[axis]} (segment {run.istep}): {found}, "
+            f"{strings.cut} contacts across the seam removed, {strings.outside} particles "
+            f"left outside the {'ring' if axis == 2 else 'strings'}"
+            + (" (not confined by it)" if strings.outside else "")
         )
 
     @staticmethod

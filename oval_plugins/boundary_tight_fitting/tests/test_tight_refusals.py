@@ -31,3 +31,23 @@ def test_a_gas_has_no_framework_to_bound(tmp_path):
     assert str(runfile) in message and "line 36" in message and "iflexc" in message
     assert "no load-bearing framework" in message
     assert not (tmp_path / "out" / "ETightBiaxial").exists()
+
+
+def test_the_platen_sample_breaks_the_cell_into_one_ring(tmp_path):
+    """samples/runfiles/TightPlatenBiaxial (the issue's biaxial test: rough
+    platens top and bottom, membranes at the sides, iflexc = 21 on line 36)
+    reads as the manual lays a RunFile out and, once its break segment
+    starts, bounds the sample by one ring; the screen says so."""
+    from oval_core.api import read_runfile
+    from oval_core.formats.runfile import write_runfile
+
+    runfile = REPO / "samples/runfiles/TightPlatenBiaxial"
+    params, segments = read_runfile(runfile)[:2]
+    assert [s.iflexc for s in segments] == [0, 21, 0, 0]
+    segments[1].finalv, segments[1].ipts = 20.0, 10
+    write_runfile(tmp_path / "Short", params, segments[:2])
+    result = CliRunner().invoke(main, ["run", str(tmp_path / "Short"),
+                                       str(REPO / "samples/startfiles/Dcircles_1000"),
+                                       "--out", str(tmp_path / "out")])  # fmt: skip
+    assert result.exit_code == 0, result.output
+    assert "on the four sides (segment 2): a ring of" in result.output
